@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.22)
+project(crvios VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(CRVIOS_WERROR "Treat warnings as errors" OFF)
+option(CRVIOS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CRVIOS_BUILD_TESTS "Build the tests" ON)
+
+include(GNUInstallDirs)
+include(cmake/CrviosWarnings.cmake)
+include(cmake/CrviosPlugin.cmake)
+
+# Where everything lands in the build tree: the host finds plugins in
+# <exe>/../lib/crvios/plugins both here and in an install.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CRVIOS_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/lib/crvios/plugins)
+set(CRVIOS_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/crvios/plugins)
+
+if(CRVIOS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video features2d calib3d)
+find_package(Ceres REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+if(CRVIOS_BUILD_TESTS)
+  find_package(doctest REQUIRED)
+endif()
+
+add_subdirectory(plugin_api)
+add_subdirectory(plugins)
+add_subdirectory(policies)
+add_subdirectory(host)
+
+if(CRVIOS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,20 @@
+# crvios_add_plugin(<target> SOURCES <src>... [LINK <lib>...])
+#
+# Builds a plugin shared library the host can load: hidden visibility (only
+# crvios_entry is exported), no "lib" prefix, placed where the host looks in
+# the build tree and installed beside the host.
+function(crvios_add_plugin target)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
+  add_library(${target} MODULE ${ARG_SOURCES})
+  target_link_libraries(${target} PRIVATE crvios::plugin_api ${ARG_LINK})
+  set_target_properties(${target} PROPERTIES
+    PREFIX ""
+    OUTPUT_NAME "crvios_${target}"
+    C_VISIBILITY_PRESET hidden
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON
+    LIBRARY_OUTPUT_DIRECTORY ${CRVIOS_PLUGIN_OUTPUT_DIR})
+  target_link_options(${target} PRIVATE -Wl,--no-undefined)
+  crvios_warnings(${target})
+  install(TARGETS ${target} LIBRARY DESTINATION ${CRVIOS_PLUGIN_INSTALL_DIR})
+endfunction()

@@ -1,0 +1,45 @@
+// The crvios executable: parses the command line and runs one subcommand.
+#include <algorithm>
+#include <exception>
+#include <iostream>
+
+#include "command.hpp"
+#include "crvios/host/error.hpp"
+
+namespace crvios::cli {
+std::vector<CommandRegistration>& commands() {
+  static std::vector<CommandRegistration> all;
+  return all;
+}
+}  // namespace crvios::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"crvios: resource-aware visual-inertial odometry host"};
+  app.require_subcommand(1);
+  auto& registered = crvios::cli::commands();
+  std::sort(registered.begin(), registered.end(),
+            [](const auto& a, const auto& b) { return a.order < b.order; });
+  std::vector<std::pair<CLI::App*, std::function<int()>>> runners;
+  for (const auto& c : registered) {
+    const size_t before = app.get_subcommands({}).size();
+    auto run = c.factory(app);
+    const auto subs = app.get_subcommands({});
+    if (subs.size() > before) runners.emplace_back(subs.back(), std::move(run));
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (auto& [sub, run] : runners)
+      if (sub->parsed()) return run();
+  } catch (const crvios::InputError& e) {
+    std::cerr << "crvios: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "crvios: error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

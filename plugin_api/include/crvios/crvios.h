@@ -1,0 +1,12 @@
+/* crvios plugin ABI -- umbrella header. A plugin includes this one file. */
+#ifndef CRVIOS_CRVIOS_H
+#define CRVIOS_CRVIOS_H
+
+#include "entry.h"
+#include "estimator.h"
+#include "params.h"
+#include "policy.h"
+#include "status.h"
+#include "types.h"
+
+#endif /* CRVIOS_CRVIOS_H */

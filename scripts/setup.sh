@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages crvios needs, when any is missing, then
+# configures and builds the project into build/ (or $CRVIOS_BUILD_DIR).
+# Idempotent: a second run installs nothing and rebuilds only what changed.
+#
+#   scripts/setup.sh [extra cmake args...]
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+
+packages=(build-essential cmake ninja-build pkg-config
+  libeigen3-dev libopencv-dev libceres-dev libsuitesparse-dev
+  libboost-dev libboost-filesystem-dev nlohmann-json3-dev doctest-dev
+  libcli11-dev libyaml-cpp-dev python3 python3-numpy python3-matplotlib)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "crvios setup: installing ${missing[*]}"
+  sudo_cmd=()
+  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+build="${CRVIOS_BUILD_DIR:-$root/build}"
+generator=()
+[ -f "$build/CMakeCache.txt" ] || generator=(-G Ninja)
+cmake -S "$root" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+cmake --build "$build" -j "$(nproc)"

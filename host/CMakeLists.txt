@@ -1,18 +1,49 @@
-# crvios_host: everything the executable does, as a library the tests link.
-# Modules live in src/<module>/; their public headers in
-# include/crvios/host/. New files are picked up without editing this file.
-file(GLOB_RECURSE CRVIOS_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(crvios_host STATIC ${CRVIOS_HOST_SOURCES})
-target_include_directories(crvios_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(crvios_host PUBLIC crvios::plugin_api Eigen3::Eigen nlohmann_json::nlohmann_json
+# The host is a set of module libraries, one per folder src/<module>/
+# (crvios_host_<module>), so that a module and its tests build without the
+# others. A module that uses other modules names them in
+# src/<module>/module.cmake:  set(CRVIOS_MODULE_DEPS dataset plugin_host)
+# Public headers live in include/crvios/host/. crvios_host links them all.
+set(CRVIOS_HOST_COMMON_LIBS crvios::plugin_api Eigen3::Eigen nlohmann_json::nlohmann_json
   ${OpenCV_LIBS} yaml-cpp Boost::filesystem Threads::Threads ${CMAKE_DL_LIBS})
-target_compile_definitions(crvios_host PUBLIC
+set(CRVIOS_HOST_DEFINITIONS
   CRVIOS_VERSION="${PROJECT_VERSION}"
   CRVIOS_PLUGIN_BUILD_DIR="${CRVIOS_PLUGIN_OUTPUT_DIR}"
   CRVIOS_PLUGIN_INSTALL_DIR="${CMAKE_INSTALL_PREFIX}/${CRVIOS_PLUGIN_INSTALL_DIR}"
   CRVIOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-crvios_warnings(crvios_host)
+
+file(GLOB module_dirs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*)
+set(CRVIOS_HOST_MODULES "")
+foreach(module ${module_dirs})
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/*.cpp)
+  if(sources)
+    add_library(crvios_host_${module} STATIC ${sources})
+    target_include_directories(crvios_host_${module} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+    target_link_libraries(crvios_host_${module} PUBLIC ${CRVIOS_HOST_COMMON_LIBS})
+    target_compile_definitions(crvios_host_${module} PUBLIC ${CRVIOS_HOST_DEFINITIONS})
+    crvios_warnings(crvios_host_${module})
+    list(APPEND CRVIOS_HOST_MODULES ${module})
+  endif()
+endforeach()
+foreach(module ${CRVIOS_HOST_MODULES})
+  set(CRVIOS_MODULE_DEPS "")
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/module.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/src/${module}/module.cmake)
+  endif()
+  if(NOT module STREQUAL "core")
+    list(APPEND CRVIOS_MODULE_DEPS core)
+  endif()
+  list(REMOVE_DUPLICATES CRVIOS_MODULE_DEPS)
+  foreach(dep ${CRVIOS_MODULE_DEPS})
+    target_link_libraries(crvios_host_${module} PUBLIC crvios_host_${dep})
+  endforeach()
+endforeach()
+
+add_library(crvios_host INTERFACE)
+foreach(module ${CRVIOS_HOST_MODULES})
+  target_link_libraries(crvios_host INTERFACE crvios_host_${module})
+endforeach()
+set(CRVIOS_HOST_MODULES ${CRVIOS_HOST_MODULES} PARENT_SCOPE)
 
 file(GLOB CRVIOS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 add_executable(crvios ${CRVIOS_CLI_SOURCES})

@@ -1,0 +1,43 @@
+// Resource monitor: the CPU specification (mu, nu_max, nu_min) and the core
+// usage chi of the estimator's core, sampled every sample_period_s of
+// sequence time, from the real machine (proc), a script (scripted) or an
+// emulated slower CPU (virtual). Also starts/stops periodic artificial stress.
+#pragma once
+
+#include <crvios/types.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+
+#include "crvios/host/resources/settings.hpp"
+
+namespace crvios::resources {
+
+class ResourceMonitor {
+ public:
+  virtual ~ResourceMonitor() = default;
+
+  /// Creates the monitor of the configured mode.
+  static std::unique_ptr<ResourceMonitor> create(const ResourceSettings& settings);
+
+  /// CPU spec: measured from /proc/cpuinfo and /sys/devices/system/cpu/*/cpufreq,
+  /// with the profile's overrides applied.
+  virtual crvios_cpu_spec cpu_spec() const = 0;
+
+  /// Pins the calling thread to the configured core (no-op when core = -1).
+  /// Returns false (and leaves the thread unpinned) if the OS refuses.
+  virtual bool pin_current_thread() = 0;
+
+  /// Called by the player after every frame (processed or not) with the
+  /// sequence time and the estimator thread's CPU time spent on that frame
+  /// (0 when dropped). Returns a sample when one is due (first at the first
+  /// call, then every sample_period_s of sequence time), else nullopt.
+  /// Also switches artificial stress on/off at its window edges.
+  virtual std::optional<crvios_resource_sample> poll(int64_t t_ns, int64_t frame_cpu_ns) = 0;
+
+  /// True while a stress window is active (for the run log).
+  virtual bool stress_active() const = 0;
+};
+
+}  // namespace crvios::resources

@@ -34,6 +34,12 @@ class ResourceMonitor {
   /// (0 when dropped). Returns a sample when one is due (first at the first
   /// call, then every sample_period_s of sequence time), else nullopt.
   /// Also switches artificial stress on/off at its window edges.
+  /// Sequence time origin: the t_ns of the first call (scripted tables,
+  /// external load and stress windows count seconds from there).
+  /// core_index of a sample is UINT32_MAX when no core is pinned (core = -1;
+  /// chi is then the mean over all cores in mode proc).
+  /// Mode proc: due by sequence time, measured over the wall time elapsed
+  /// since the previous sample (the first: since create()).
   virtual std::optional<crvios_resource_sample> poll(int64_t t_ns, int64_t frame_cpu_ns) = 0;
 
   /// True while a stress window is active (for the run log).

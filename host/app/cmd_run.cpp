@@ -1,0 +1,58 @@
+// crvios run PROFILE.json --dataset DIR [--out DIR] [--groundtruth FILE] [--set id=value]...
+#include <iostream>
+
+#include "command.hpp"
+#include "crvios/host/profile/profile.hpp"
+#include "crvios/host/run/run.hpp"
+
+namespace {
+
+struct RunArgs {
+  std::string profile;
+  std::string dataset;
+  std::string out;
+  std::string groundtruth;
+  std::vector<std::string> sets;
+  bool quiet = false;
+};
+
+int run_command(const RunArgs& args) {
+  crvios::profile::Profile profile = crvios::profile::load_profile(args.profile);
+  for (const auto& s : args.sets) crvios::profile::apply_override(profile, s);
+  crvios::run::RunOptions options;
+  options.dataset = args.dataset;
+  options.out_dir = args.out;
+  if (!args.groundtruth.empty()) options.groundtruth = args.groundtruth;
+  options.progress = !args.quiet;
+  const crvios::run::RunResult result = crvios::run::run_profile(profile, options);
+  const auto& s = result.summary;
+  std::cout << "run folder: " << result.out_dir.string() << "\n"
+            << "frames: " << s["frames_total"] << " total, " << s["frames_processed"] << " processed, "
+            << s["frames_dropped_policy"] << " dropped by policies, " << s["frames_lost_lag"] << " lost to lag, "
+            << s["frames_skipped_dataset"] << " skipped (dataset)\n"
+            << "cpu: " << s["cpu_seconds"].get<double>() << " s for " << s["sequence_seconds"].get<double>()
+            << " s of sequence (" << s["cpu_usage_percent"].get<double>() << " %), wall "
+            << s["wall_seconds"].get<double>() << " s\n";
+  if (s.contains("ate_trans_rmse_m"))
+    std::cout << "ATE (posyaw, " << s["ate_matched_poses"] << " poses): " << s["ate_trans_rmse_m"].get<double>()
+              << " m, " << s["ate_rot_rmse_deg"].get<double>() << " deg\n";
+  else if (s.contains("ate_error"))
+    std::cout << "ATE: not computed: " << s["ate_error"].get<std::string>() << "\n";
+  return 0;
+}
+
+}  // namespace
+
+CRVIOS_COMMAND(10, [](CLI::App& app) -> std::function<int()> {
+  auto args = std::make_shared<RunArgs>();
+  CLI::App* sub = app.add_subcommand("run", "Run a profile on a EuRoC-format dataset folder");
+  sub->add_option("profile", args->profile, "Profile JSON file")->required();
+  sub->add_option("--dataset", args->dataset, "Dataset folder (holding mav0/)")->required();
+  sub->add_option("--out", args->out, "Run folder (default runs/<profile-name>-<UTC time>)");
+  sub->add_option("--groundtruth", args->groundtruth,
+                  "Ground truth (EuRoC csv or TUM) when the dataset has no state_groundtruth_estimate0");
+  sub->add_option("--set", args->sets,
+                  "Override a parameter: id=value (estimator) or policy:id=value (a policy's own); repeatable");
+  sub->add_flag("--quiet", args->quiet, "No progress line");
+  return [args] { return run_command(*args); };
+});

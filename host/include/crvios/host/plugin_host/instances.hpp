@@ -1,0 +1,125 @@
+// RAII wrappers of plugin instances. Each holds a shared_ptr to its library
+// (the code stays loaded while the instance lives) and destroys the instance
+// in its destructor. Move-only. Methods mirror the C vtables and return the
+// plugin's status codes unchanged; last_error() gives the plugin's text.
+// Threading: as the ABI says, calls on one instance must be serialized by
+// the caller; the wrapper adds no locking.
+#pragma once
+
+#include <crvios/crvios.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace crvios::plugin_host {
+
+class PluginLibrary;
+
+/// Human-readable name of a status code ("CRVIOS_ERR_OUT_OF_RANGE").
+std::string status_name(int32_t status);
+
+/// Parameter descriptor with C++ strings (for listing and profiles).
+struct ParamDescriptor {
+  std::string id, name, unit;
+  bool integer = false;
+  bool online = false;  ///< false: before start only
+  double min_value = 0, max_value = 0, default_value = 0;
+};
+ParamDescriptor to_descriptor(const crvios_param_info& info);
+
+class EstimatorInstance {
+ public:
+  EstimatorInstance() = default;
+  /// Takes ownership of `raw` (already validated by PluginLibrary).
+  EstimatorInstance(std::shared_ptr<const PluginLibrary> library, const crvios_estimator* raw, std::string plugin_id);
+  ~EstimatorInstance();
+  EstimatorInstance(EstimatorInstance&& other) noexcept;
+  EstimatorInstance& operator=(EstimatorInstance&& other) noexcept;
+  EstimatorInstance(const EstimatorInstance&) = delete;
+  EstimatorInstance& operator=(const EstimatorInstance&) = delete;
+
+  explicit operator bool() const { return raw_ != nullptr; }
+  const std::string& plugin_id() const { return plugin_id_; }
+  const crvios_estimator* raw() const { return raw_; }
+  const std::shared_ptr<const PluginLibrary>& library() const { return library_; }
+
+  /// All parameter descriptors (struct_size set to the host's size).
+  std::vector<crvios_param_info> params() const;
+  int32_t param_get(const std::string& id, double* value) const;
+  /// Current value, nullopt when the plugin refuses the get.
+  std::optional<double> param(const std::string& id) const;
+  int32_t set_param(const std::string& id, double value);
+
+  int32_t start();
+  int32_t add_imu(const crvios_imu_sample& sample);
+  int32_t add_frame(const crvios_frame& frame);
+  /// `out` is zeroed and its struct_size set by the wrapper.
+  int32_t get_state(crvios_state& out) const;
+  int32_t get_frame_stats(crvios_frame_stats& out) const;
+  std::string last_error() const;
+  const void* get_extension(const std::string& extension_id) const;
+
+  /// Destroys the instance now (also done by the destructor).
+  void reset();
+
+ private:
+  std::shared_ptr<const PluginLibrary> library_;
+  const crvios_estimator* raw_ = nullptr;
+  std::string plugin_id_;
+};
+
+/// A policy's answer for one frame (or its initial request at start).
+struct Decision {
+  bool drop = false;
+  std::string reason;
+  std::vector<crvios_param_change> changes;
+  std::vector<crvios_diagnostic> diagnostics;
+};
+
+class PolicyInstance {
+ public:
+  /// Capacities of the change/diagnostic buffers offered to the policy.
+  static constexpr uint32_t kChangeCapacity = 32;
+  static constexpr uint32_t kDiagnosticCapacity = 32;
+
+  PolicyInstance() = default;
+  PolicyInstance(std::shared_ptr<const PluginLibrary> library, const crvios_policy* raw, std::string plugin_id);
+  ~PolicyInstance();
+  PolicyInstance(PolicyInstance&& other) noexcept;
+  PolicyInstance& operator=(PolicyInstance&& other) noexcept;
+  PolicyInstance(const PolicyInstance&) = delete;
+  PolicyInstance& operator=(const PolicyInstance&) = delete;
+
+  explicit operator bool() const { return raw_ != nullptr; }
+  const std::string& plugin_id() const { return plugin_id_; }
+  const crvios_policy* raw() const { return raw_; }
+  const std::shared_ptr<const PluginLibrary>& library() const { return library_; }
+
+  std::vector<crvios_param_info> params() const;
+  int32_t param_get(const std::string& id, double* value) const;
+  std::optional<double> param(const std::string& id) const;
+  int32_t set_param(const std::string& id, double value);
+
+  /// Calls start with host-owned buffers; the initial parameter requests are
+  /// copied into `initial` (drop ignored). Counts above the capacities
+  /// are clamped (and counted as a plugin fault by the conformance suite).
+  int32_t start(const crvios_policy_context& context, Decision& initial);
+  int32_t add_imu(const crvios_imu_sample& sample);
+  int32_t add_resource(const crvios_resource_sample& sample);
+  int32_t decide(const crvios_frame_context& frame, Decision& out);
+  int32_t frame_done(const crvios_frame_outcome& outcome);
+  std::string last_error() const;
+  const void* get_extension(const std::string& extension_id) const;
+
+  void reset();
+
+ private:
+  std::shared_ptr<const PluginLibrary> library_;
+  const crvios_policy* raw_ = nullptr;
+  std::string plugin_id_;
+};
+
+}  // namespace crvios::plugin_host

@@ -1,0 +1,88 @@
+// A run profile: which estimator, which policies (in order), their
+// parameters and configs, how resources are read, how the sequence is
+// played, where plugins are looked for. Format reference:
+// profiles/README.md and profiles/profile.schema.json.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstddef>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "crvios/host/resources/settings.hpp"
+
+namespace crvios::profile {
+
+/// One plugin of the profile (the estimator or a policy).
+struct PluginSection {
+  std::string plugin;                    ///< plugin id, e.g. "msckf"
+  std::map<std::string, double> params;  ///< parameter id -> value, set before start
+  std::string config_json = "{}";        ///< the "config" object as JSON text, given to create
+  std::string json_path;                 ///< where it is in the profile: "/estimator", "/policies/1"
+};
+
+enum class PlayerMode { Offline, Realtime };
+
+struct PlayerSettings {
+  PlayerMode mode = PlayerMode::Offline;
+  double rate = 1.0;          ///< realtime: sensor time runs at rate x wall time
+  std::size_t queue_size = 2; ///< realtime: frames waiting for the estimator before one is lost
+};
+
+struct DatasetSettings {
+  int cameras = 2;  ///< 1 (mono, cam0) or 2 (stereo)
+};
+
+struct OutputSettings {
+  bool progress = true;  ///< progress line on stderr (only when it is a terminal)
+};
+
+struct Profile {
+  std::filesystem::path file;  ///< the profile file it was read from ("" when parsed from memory)
+  std::string name;
+  std::string description;
+  PluginSection estimator;
+  std::vector<PluginSection> policies;  ///< in composition order
+  resources::ResourceSettings resources;
+  PlayerSettings player;
+  DatasetSettings dataset;
+  std::vector<std::filesystem::path> plugin_dirs;  ///< absolute (resolved against the profile's folder)
+  OutputSettings output;
+  nlohmann::json source;  ///< the profile JSON as read, with --set overrides applied
+
+  /// The profile with every default filled in, as written to a run folder.
+  nlohmann::json resolved() const;
+};
+
+/// One problem found in a profile. str() is the full message:
+/// "<file>: <json path>: <what>" (file:line:column for syntax errors).
+struct Issue {
+  std::string file;
+  std::string json_path;  ///< "" for syntax errors
+  std::string message;    ///< what was expected, what was found, and a hint
+  std::string str() const;
+};
+
+/// Reads, parses and validates a profile file. Collects every problem and
+/// throws crvios::InputError listing all of them (one a line).
+Profile load_profile(const std::filesystem::path& file);
+
+/// Same, from JSON text (`file` names it in messages; relative plugin_dirs
+/// are resolved against `base_dir`). Syntax errors give file:line:column.
+Profile parse_profile_text(const std::string& text, const std::string& file,
+                           const std::filesystem::path& base_dir);
+
+/// Validates without throwing: every problem found; `out` is filled as far
+/// as possible (valid only when the result is empty).
+std::vector<Issue> check_profile_text(const std::string& text, const std::string& file,
+                                      const std::filesystem::path& base_dir, Profile& out);
+
+/// Applies a "--set" override "id=value" (estimator parameter) or
+/// "<policy plugin id>:id=value" (parameter of that policy). Throws
+/// crvios::InputError for a malformed override or an unknown policy.
+void apply_override(Profile& profile, const std::string& assignment);
+
+}  // namespace crvios::profile

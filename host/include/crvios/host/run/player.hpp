@@ -1,0 +1,176 @@
+// The player: feeds a time-ordered sensor stream to one estimator and the
+// ordered policies of a profile, composes the policies' decisions (DESIGN.md
+// "Playing a sequence"; policy.h) and reports every frame to an observer.
+//
+// Threads: the estimator and the policies run on the player's own estimator
+// thread (pinned through the ResourceMonitor); the calling thread reads the
+// source and feeds a queue. Offline, the reader waits when the queue is full
+// (nothing is lost). Real time, the reader replays sensor time at
+// rate x wall time, and a frame that arrives while queue_size frames are
+// already waiting is lost (frames_lost_lag); IMU samples are never lost.
+// Observer callbacks run on the estimator thread, in stream order.
+//
+// Composition at each incoming frame: every policy's decide in order; the
+// frame is dropped if any policy drops it, except while the estimator's
+// status is CRVIOS_TRACKING_INITIALIZING (the drop is then refused and
+// noted); requested changes are applied in policy order through param_set
+// (a refused change is reported, not fatal; a change to the current value is
+// not applied); then frame_done to every policy with the outcome.
+// Counters (the host's, shared by all policies), as seen by decide:
+//   kappa_f = processed frames since the last drop (0 at the start),
+//   kappa_p = incoming frames since the last applied change (0 at the start;
+//             changes at start do not reset it).
+#pragma once
+
+#include <crvios/crvios.h>
+
+#include <opencv2/core/mat.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "crvios/host/profile/profile.hpp"
+#include "crvios/host/resources/monitor.hpp"
+
+namespace crvios::run {
+
+/// One element of the merged sensor stream.
+struct SensorEvent {
+  enum class Kind { Imu, Frame };
+  Kind kind = Kind::Imu;
+  crvios_imu_sample imu{};      ///< Kind::Imu
+  int64_t t_ns = 0;             ///< time of the event (both kinds)
+  uint64_t frame_index = 0;     ///< Kind::Frame: index in the sequence
+  std::vector<cv::Mat> images;  ///< Kind::Frame: CV_8UC1, one per camera
+};
+
+/// A time-ordered stream of sensor events.
+class SensorSource {
+ public:
+  virtual ~SensorSource() = default;
+  /// Next event; false at the end.
+  virtual bool next(SensorEvent& out) = 0;
+  /// Frames the stream will deliver (for progress), 0 when unknown.
+  virtual size_t frame_count() const { return 0; }
+};
+
+enum class FrameOutcome {
+  Processed,  ///< given to the estimator, accepted
+  Dropped,    ///< dropped by a policy
+  Lost,       ///< real time: arrived while the queue was full
+  Failed,     ///< given to the estimator, which returned an error
+};
+const char* to_string(FrameOutcome outcome);
+/// "initializing", "ok", "degraded", "lost", "unknown(<n>)".
+std::string tracking_status_name(uint32_t status);
+
+/// Everything the run log says about one incoming frame.
+struct FrameRecord {
+  int64_t t_ns = 0;
+  uint64_t frame_index = 0;
+  FrameOutcome outcome = FrameOutcome::Processed;
+  /// Dropped: "<policy>: <its reason>"; Failed: the estimator's error;
+  /// Lost: "queue full (<n> waiting)"; otherwise notes such as a refused drop.
+  std::string reason;
+  uint32_t status = CRVIOS_TRACKING_INITIALIZING;  ///< estimator status after the frame
+  bool has_stats = false;                           ///< stats valid (processed frames)
+  crvios_frame_stats stats{};
+  int64_t frame_cpu_ns = -1;  ///< estimator thread CPU time in add_frame; -1 if not processed
+  uint32_t kappa_f = 0;       ///< counters as given to decide
+  uint32_t kappa_p = 0;
+  std::vector<double> param_values;  ///< after this frame's changes, order of logged_params()
+  std::string changes;               ///< applied this frame: "id=value;id=value"
+  uint32_t changes_applied = 0;
+  bool has_resource = false;  ///< a resource sample has been seen so far
+  crvios_resource_sample resource{};  ///< the latest one
+  bool stress_active = false;
+  std::string diagnostics;  ///< the policies' diagnostics: "policy.key=value;..."
+};
+
+class PlayerObserver {
+ public:
+  virtual ~PlayerObserver() = default;
+  /// Before the first event, after the policies started and the estimator started.
+  virtual void on_start(const std::vector<std::string>& /*logged_params*/) {}
+  virtual void on_frame(const FrameRecord& /*record*/) {}
+  /// After a processed frame whose state has a valid pose.
+  virtual void on_pose(const crvios_state& /*state*/) {}
+  /// Non-fatal events: refused parameter changes, policy errors ...
+  virtual void on_message(const std::string& /*message*/) {}
+};
+
+struct PolicyRef {
+  const crvios_policy* raw = nullptr;  ///< not owned
+  std::string id;                      ///< plugin id, for logs
+};
+
+struct PlayerConfig {
+  profile::PlayerMode mode = profile::PlayerMode::Offline;
+  double rate = 1.0;
+  size_t queue_size = 2;
+  double frame_rate_hz = 20.0;  ///< nominal camera rate, given to policies
+};
+
+struct PlayerStats {
+  size_t frames_total = 0;
+  size_t frames_processed = 0;
+  size_t frames_dropped_policy = 0;
+  size_t frames_lost_lag = 0;
+  size_t frames_failed = 0;
+  size_t drops_refused_initializing = 0;
+  size_t imu_samples = 0;
+  size_t imu_refused = 0;  ///< add_imu returned an error
+  size_t param_changes_applied = 0;
+  size_t param_changes_refused = 0;
+  size_t policy_errors = 0;
+  int64_t first_t_ns = 0;  ///< first / last event of the stream
+  int64_t last_t_ns = 0;
+  int64_t first_frame_t_ns = 0;
+  int64_t last_frame_t_ns = 0;
+  double wall_seconds = 0;
+  double estimator_cpu_seconds = 0;  ///< estimator thread CPU time (IMU + frames + policies)
+  bool pinned = false;               ///< the estimator thread was pinned
+};
+
+class Player {
+ public:
+  /// The estimator must be created and its profile parameters set, not
+  /// started; the policies created, not started. `monitor` may be null (no
+  /// resource samples; cpu spec = this machine's core count). Nothing is owned.
+  Player(const crvios_estimator* estimator, std::string estimator_id, std::vector<PolicyRef> policies,
+         resources::ResourceMonitor* monitor, PlayerConfig config, PlayerObserver* observer = nullptr);
+
+  /// Starts the policies (their initial changes applied), starts the
+  /// estimator, and plays the whole source. Throws crvios::PluginError when
+  /// the estimator or a policy refuses to start; rethrows what the source or
+  /// the observer throws.
+  PlayerStats run(SensorSource& source);
+
+  /// Ids of the parameters logged per frame: the canonical ids the estimator
+  /// declares (DESIGN.md order), then its other online parameters.
+  const std::vector<std::string>& logged_params() const { return logged_ids_; }
+  /// Every estimator parameter with its value at the end (after run).
+  std::vector<std::pair<std::string, double>> final_params() const;
+
+ private:
+  friend class PlayerLoop;  // the run itself (player.cpp)
+  const crvios_estimator* estimator_;
+  std::string estimator_id_;
+  std::vector<PolicyRef> policies_;
+  resources::ResourceMonitor* monitor_;
+  PlayerConfig config_;
+  PlayerObserver* observer_;
+  std::vector<crvios_param_info> params_;
+  std::vector<double> values_;
+  std::vector<std::string> logged_ids_;
+  std::vector<size_t> logged_index_;
+};
+
+/// Thread CPU time of the calling thread, ns (CLOCK_THREAD_CPUTIME_ID).
+int64_t thread_cpu_ns();
+/// CPU time of the whole process, ns (CLOCK_PROCESS_CPUTIME_ID).
+int64_t process_cpu_ns();
+
+}  // namespace crvios::run

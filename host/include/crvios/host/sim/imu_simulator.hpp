@@ -1,0 +1,48 @@
+// IMU measurements from a trajectory, in the IMU frame i:
+//   gyro_i  = R_b_i^T omega_b + b_g + n_g
+//   accel_i = R_w_i^T (a_w_i - g_w) + b_a + n_a,  g_w = (0, 0, -g)
+// where a_w_i includes the lever arm p_b_i (zero for EuRoC, where the body
+// frame is the IMU frame). The noise model is the Kalibr/EuRoC one, made
+// discrete at the sample period dt:
+//   white noise   n ~ N(0, (density / sqrt(dt))^2) per sample,
+//   bias          b_{k+1} = b_k + N(0, (random_walk * sqrt(dt))^2).
+#pragma once
+
+#include "crvios/host/calibration.hpp"
+#include "crvios/host/sim/trajectory.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace crvios::sim {
+
+struct ImuNoiseOptions {
+  bool white_noise = true;
+  bool bias_random_walk = true;
+  Eigen::Vector3d bias_gyro0 = Eigen::Vector3d::Zero();   ///< rad/s, at the first sample
+  Eigen::Vector3d bias_accel0 = Eigen::Vector3d::Zero();  ///< m/s^2
+  uint64_t seed = 1;
+};
+
+/// One simulated sample and the true biases it contains.
+struct ImuRecord {
+  int64_t t_ns = 0;
+  Eigen::Vector3d gyro_i = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_i = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bias_gyro = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bias_accel = Eigen::Vector3d::Zero();
+};
+
+/// Noise-free, bias-free reading of an IMU mounted at T_b_i on a body in
+/// state s.
+void ideal_imu(const BodyState& s, const ImuCalibration& imu, Eigen::Vector3d& gyro_i, Eigen::Vector3d& accel_i);
+
+/// Samples at t_ns[k]; trajectory time of t_ns is (t_ns - origin_ns) * 1e-9.
+/// dt of the noise model = 1 / imu.rate_hz.
+std::vector<ImuRecord> simulate_imu(const Trajectory& trajectory, const ImuCalibration& imu,
+                                    const std::vector<int64_t>& t_ns, int64_t origin_ns,
+                                    const ImuNoiseOptions& noise);
+
+}  // namespace crvios::sim

@@ -1,0 +1,74 @@
+// Rendering the scene through a calibrated camera. Every pixel's undistorted
+// bearing is computed once per camera (inverse of the calibrated distortion),
+// so a frame costs one rotation and one ray cast per pixel.
+#pragma once
+
+#include "crvios/host/calibration.hpp"
+#include "crvios/host/sim/scene.hpp"
+#include "crvios/host/sim/trajectory.hpp"
+
+#include <Eigen/Geometry>
+#include <opencv2/core/mat.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace crvios::sim {
+
+/// Per-pixel unit bearings in the camera frame, and each pixel's angular
+/// size (rad; for the mipmap footprint).
+struct CameraRays {
+  explicit CameraRays(const CameraCalibration& camera);
+  int width = 0, height = 0;
+  std::vector<Eigen::Vector3f> ray;
+  std::vector<float> angle;
+};
+
+/// Adds weight * albedo of rows [row_begin, row_end) seen from T_w_c into
+/// accum (CV_32F, height x width). Pixels whose ray leaves the room (camera
+/// outside it) get nothing.
+void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isometry3d& T_w_c, float weight,
+                   cv::Mat& accum, int row_begin, int row_end);
+
+/// The optional "difficult" image effects.
+struct ImageEffects {
+  bool motion_blur = false;       ///< average of sub-frame renders over the exposure
+  bool exposure_changes = false;  ///< slowly varying brightness, per camera
+  bool sensor_noise = false;      ///< read + shot noise
+  double exposure_time_s = 0.015;
+  double base_gain = 0.85;          ///< grey level of albedo 1 is 255 * gain
+  double read_noise_dn = 1.5;       ///< sigma, grey levels
+  double shot_noise_dn_per_dn = 0.06;  ///< variance added per grey level
+  int max_blur_samples = 12;
+};
+
+/// Renders 8-bit frames of a rig moving along a trajectory.
+class FrameRenderer {
+ public:
+  FrameRenderer(const Scene& scene, const Calibration& calibration, const Trajectory& trajectory,
+                const ImageEffects& effects, uint64_t seed);
+
+  /// Image of camera cam at trajectory time t; frame_index names the noise
+  /// stream, so that the same (seed, frame, camera) gives the same noise.
+  cv::Mat render(size_t cam, double t, uint64_t frame_index) const;
+
+  /// Gain (grey level per unit albedo / 255) of camera cam at time t.
+  double gain(size_t cam, double t) const;
+  /// T_w_c of camera cam at trajectory time t.
+  Eigen::Isometry3d camera_pose(size_t cam, double t) const;
+  /// Sub-frame renders the blur uses at time t (1 without blur).
+  int blur_samples(size_t cam, double t) const;
+
+  const CameraRays& rays(size_t cam) const { return rays_[cam]; }
+
+ private:
+  const Scene& scene_;
+  const Calibration& calibration_;
+  const Trajectory& trajectory_;
+  ImageEffects effects_;
+  uint64_t seed_;
+  std::vector<CameraRays> rays_;
+  double phase_[4] = {0, 0, 0, 0};
+};
+
+}  // namespace crvios::sim

@@ -1,0 +1,77 @@
+// The simulated world: a closed box room (walls, floor, ceiling seen from
+// inside) with axis-aligned box objects standing in it, every face carrying
+// its own mipmapped texture. Ray casting returns the nearest surface, so
+// occlusion and depth order are exact.
+#pragma once
+
+#include "crvios/host/sim/texture.hpp"
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <vector>
+
+namespace crvios::sim {
+
+/// One textured rectangle: the plane x[axis] = plane, spanning
+/// [u0, u0 + u_len] x [v0, v0 + v_len] along axes (axis+1)%3 and (axis+2)%3.
+struct Face {
+  int axis = 0;
+  float plane = 0;
+  float u0 = 0, v0 = 0, u_len = 0, v_len = 0;
+  MipTexture texture;
+};
+
+struct Hit {
+  float t = 0;     ///< distance along the (unit) ray
+  int face = -1;
+  float u = 0, v = 0;  ///< level-0 texel coordinates on the face
+  float cos_incidence = 1;
+};
+
+class Scene {
+ public:
+  /// Room and objects with the procedural texture (deterministic in seed).
+  static Scene textured(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects,
+                        uint64_t seed, double texel_m = 0.004);
+  /// Same geometry with a uniform albedo on every face (for tests).
+  static Scene uniform(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects,
+                       float albedo, double texel_m = 0.004);
+
+  /// Paints a disc (a marker) of radius_m around p_w onto the face that
+  /// contains p_w (within 1 mm). Returns false when no face contains it.
+  bool paint_disc(const Eigen::Vector3d& p_w, double radius_m, float albedo);
+
+  /// Nearest surface hit by the ray o + t d (d unit, o inside the room and
+  /// outside every object). False only when o is outside the room.
+  bool intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, Hit& hit) const;
+  /// Albedo at a hit for a pixel of angular size pixel_angle (rad).
+  float shade(const Hit& hit, float pixel_angle) const;
+
+  const Eigen::AlignedBox3d& room() const { return room_; }
+  const std::vector<Eigen::AlignedBox3d>& objects() const { return objects_; }
+  double texel_m() const { return texel_m_; }
+  size_t face_count() const { return faces_.size(); }
+
+ private:
+  Scene(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects, double texel_m);
+  void add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool procedural, float albedo);
+
+  Eigen::AlignedBox3d room_;
+  std::vector<Eigen::AlignedBox3d> objects_;
+  std::vector<Eigen::Vector3f> object_min_, object_max_;
+  Eigen::Vector3f room_min_, room_max_;
+  double texel_m_ = 0.004;
+  std::vector<Face> faces_;  ///< room: 0..5, object b: 6 + 6b .. ; face 2*axis + (max side)
+};
+
+/// Places `count` boxes in the room, none closer than `clearance` (m) to any
+/// of the path points and none overlapping another: floor-standing crates
+/// and cabinets, plus a few panels hung on the walls. Deterministic in seed;
+/// may return fewer when the room is crowded.
+std::vector<Eigen::AlignedBox3d> place_objects(const Eigen::AlignedBox3d& room,
+                                               const std::vector<Eigen::Vector3d>& path, double clearance,
+                                               int count, uint64_t seed);
+
+}  // namespace crvios::sim

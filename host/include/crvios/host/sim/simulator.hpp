@@ -1,0 +1,87 @@
+// `crvios sim`: a complete synthetic EuRoC ASL sequence (stereo PNGs at the
+// camera rate, IMU at its rate, sensor.yaml files, ground truth with
+// velocities and the true biases), from a real ground-truth file or a
+// procedural preset, seen by a calibrated rig in a textured room.
+//
+// Same options and seed -> byte-identical files, whatever the thread count:
+// every frame and every noise draw depends only on (seed, frame, camera).
+#pragma once
+
+#include "crvios/host/calibration.hpp"
+#include "crvios/host/sim/imu_simulator.hpp"
+#include "crvios/host/sim/motion_stats.hpp"
+#include "crvios/host/sim/presets.hpp"
+#include "crvios/host/sim/renderer.hpp"
+#include "crvios/host/sim/scene.hpp"
+#include "crvios/host/sim/trajectory.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace crvios::sim {
+
+struct SimOptions {
+  std::string out_dir;
+  std::string trajectory_path;  ///< real ground truth (ASL csv or TUM); empty: use preset
+  Preset preset = Preset::Medium;
+  double duration_s = 0;  ///< <= 0: the whole file / 60 s of preset motion
+  uint64_t seed = 1;
+  std::string calib_dir;  ///< a EuRoC folder (or its mav0) with sensor.yaml files; empty: built-in EuRoC rig
+  ImageEffects effects;
+  bool noise_free = false;  ///< no IMU noise, no bias walk, zero biases (unless given), no image noise
+  bool mono = false;        ///< cam0 only
+  bool write_images = true;
+  int threads = 0;  ///< <= 0: all cores
+  std::optional<Eigen::Vector3d> bias_gyro, bias_accel;  ///< initial biases; default: file columns / random
+  double stationary_s = 2.0;  ///< preset rest at the start (a real file has its own)
+  int objects = 14;           ///< boxes placed in the room
+  FitOptions fit;
+};
+
+/// Everything a sequence is made of, decided before any file is written.
+struct SimSetup {
+  Calibration calibration;
+  Trajectory trajectory;
+  int64_t origin_ns = 0;  ///< wall time of trajectory time 0
+  std::vector<int64_t> imu_times_ns, frame_times_ns;
+  std::unique_ptr<Scene> scene;
+  ImuNoiseOptions imu_noise;
+  MotionStats motion;
+  std::optional<FitReport> fit;  ///< when made from a file
+  std::string source;            ///< file path or "preset <name>"
+
+  double time_of(int64_t t_ns) const { return static_cast<double>(t_ns - origin_ns) * 1e-9; }
+};
+
+/// Reads inputs, fits or generates the trajectory, builds room and objects
+/// around it. Throws InputError on bad options or input files.
+SimSetup prepare_simulation(const SimOptions& options);
+
+/// A calibration from a folder of EuRoC sensor.yaml files (DIR/mav0/cam0/...
+/// or DIR/cam0/...); cam1 is read unless mono. Throws InputError.
+Calibration read_calibration_folder(const std::string& dir, bool mono);
+
+/// The room for a path: at least 8 x 8 x 4 m (the EuRoC Vicon rooms), and
+/// 1.5 m horizontal / 1.2 m vertical margin around the path's bounding box.
+Eigen::AlignedBox3d room_around(const std::vector<Eigen::Vector3d>& path);
+
+struct SimResult {
+  size_t frames = 0, images = 0, imu_samples = 0;
+  double render_seconds = 0;     ///< wall time of rendering + PNG writing
+  double frames_per_second = 0;  ///< stereo (or mono) frames per wall second
+  double cpu_seconds = 0;        ///< process CPU time during rendering
+};
+
+/// (frames done, frames total, seconds elapsed)
+using ProgressFn = std::function<void(size_t, size_t, double)>;
+
+/// Writes the sequence of a setup to options.out_dir.
+SimResult write_simulation(const SimSetup& setup, const SimOptions& options, const ProgressFn& progress = {});
+
+}  // namespace crvios::sim

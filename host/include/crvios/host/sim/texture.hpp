@@ -1,0 +1,49 @@
+// Mipmapped grey textures of the simulated room, and the procedural pattern
+// painted on them.
+//
+// Anti-aliasing is by trilinear mipmap lookup: the renderer passes the
+// footprint of a pixel on the surface (in level-0 texels) and the lookup
+// blends the two pyramid levels around it, so distant or oblique surfaces
+// neither alias nor shimmer from frame to frame (KLT depends on that).
+#pragma once
+
+#include <opencv2/core/mat.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace crvios::sim {
+
+class MipTexture {
+ public:
+  MipTexture() = default;
+  /// level0: CV_8UC1; its size should be a multiple of 64 so that the first
+  /// six levels halve exactly.
+  explicit MipTexture(cv::Mat level0);
+
+  /// Rebuilds the pyramid after level 0 changed.
+  void rebuild();
+  cv::Mat& base() { return levels_.front(); }
+  const cv::Mat& level(size_t k) const { return levels_[k]; }
+  size_t levels() const { return levels_.size(); }
+
+  /// Albedo in [0, 1] at level-0 texel coordinates (u, v) (texel (i, j)
+  /// covers [i, i+1) x [j, j+1)), for a footprint of `footprint` texels.
+  float sample(float u, float v, float footprint) const;
+
+ private:
+  float bilinear(size_t level, float u, float v) const;
+  std::vector<cv::Mat> levels_;
+};
+
+/// Paints the procedural room texture (w x h texels of texel_m metres):
+/// smooth multi-octave shading, random rectangles from ~1.5 cm to ~60 cm,
+/// checkerboard patches and discs, so that corners exist at every scale a
+/// camera 1-6 m away resolves. Deterministic in seed. Returns CV_8UC1.
+cv::Mat paint_room_texture(int width, int height, double texel_m, uint64_t seed);
+
+/// Adds an anti-aliased disc (exact area coverage per texel by 4x4
+/// supersampling) centred at level-0 texel coordinates (cu, cv).
+void paint_disc(cv::Mat& texture, double cu, double cv, double radius_texels, float albedo);
+
+}  // namespace crvios::sim

@@ -1,0 +1,1 @@
+set(CRVIOS_MODULE_DEPS plugin_host)

@@ -1,0 +1,140 @@
+#include "synthetic.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace crvios::conformance {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kRestS = 1.0;
+constexpr double kRampS = 0.5;
+constexpr double kRateMax = 0.3;  // rad/s
+
+double yaw_rate(double t) {
+  const double tau = t - kRestS;
+  if (tau <= 0) return 0;
+  if (tau >= kRampS) return kRateMax;
+  return kRateMax * 0.5 * (1.0 - std::cos(kPi * tau / kRampS));
+}
+
+double yaw(double t) {
+  const double tau = t - kRestS;
+  if (tau <= 0) return 0;
+  const double ramp = std::min(tau, kRampS);
+  double angle = 0.5 * kRateMax * (ramp - kRampS / kPi * std::sin(kPi * ramp / kRampS));
+  if (tau > kRampS) angle += kRateMax * (tau - kRampS);
+  return angle;
+}
+
+uint32_t hash3(int32_t x, int32_t y, uint64_t seed) {
+  uint64_t h = seed * 0x9E3779B97F4A7C15ull ^ (static_cast<uint64_t>(static_cast<uint32_t>(x)) << 32) ^
+               static_cast<uint32_t>(y);
+  h ^= h >> 33;
+  h *= 0xff51afd7ed558ccdull;
+  h ^= h >> 33;
+  h *= 0xc4ceb9fe1a85ec53ull;
+  h ^= h >> 33;
+  return static_cast<uint32_t>(h);
+}
+
+}  // namespace
+
+SyntheticStream::SyntheticStream(const crvios_calibration& calibration, double duration_s, uint64_t seed)
+    : calibration_(calibration), seed_(seed) {
+  // A EuRoC-like epoch time, so that 32-bit truncation of t_ns shows.
+  t0_ns_ = 1403715273262142976LL;
+  const double imu_rate = calibration.imu.rate_hz > 0 ? calibration.imu.rate_hz : 200.0;
+  const double cam_rate =
+      calibration.camera_count > 0 && calibration.cameras[0].rate_hz > 0 ? calibration.cameras[0].rate_hz : 20.0;
+  const double g = calibration.imu.gravity_magnitude > 0 ? calibration.imu.gravity_magnitude : 9.81;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double sigma_g = calibration.imu.gyro_noise_density * std::sqrt(imu_rate);
+  const double sigma_a = calibration.imu.accel_noise_density * std::sqrt(imu_rate);
+
+  const auto imu_count = static_cast<size_t>(std::floor(duration_s * imu_rate)) + 1;
+  for (size_t k = 0; k < imu_count; ++k) {
+    const double t = static_cast<double>(k) / imu_rate;
+    crvios_imu_sample s{};
+    s.struct_size = sizeof s;
+    s.t_ns = t0_ns_ + static_cast<int64_t>(std::llround(t * 1e9));
+    // Pure rotation about the gravity axis: the specific force stays +g z.
+    s.gyro_i[0] = sigma_g * normal(rng);
+    s.gyro_i[1] = sigma_g * normal(rng);
+    s.gyro_i[2] = yaw_rate(t) + sigma_g * normal(rng);
+    s.accel_i[0] = sigma_a * normal(rng);
+    s.accel_i[1] = sigma_a * normal(rng);
+    s.accel_i[2] = g + sigma_a * normal(rng);
+    imu_.push_back(s);
+  }
+  // Frames start after the first IMU sample so that an estimator always has
+  // inertial data before its first image.
+  for (double t = 0.5 / cam_rate; t <= duration_s; t += 1.0 / cam_rate) {
+    frame_times_.push_back(t0_ns_ + static_cast<int64_t>(std::llround(t * 1e9)));
+    frame_yaw_.push_back(yaw(t));
+  }
+  size_t i = 0, f = 0;
+  while (i < imu_.size() || f < frame_times_.size()) {
+    if (f >= frame_times_.size() || (i < imu_.size() && imu_[i].t_ns <= frame_times_[f]))
+      items_.push_back({false, i++});
+    else
+      items_.push_back({true, f++});
+  }
+  const uint32_t cams = std::min<uint32_t>(calibration.camera_count, CRVIOS_MAX_CAMERAS);
+  pixels_.resize(cams);
+  images_.resize(cams);
+}
+
+void SyntheticStream::render(double angle, uint32_t camera, std::vector<uint8_t>& out) const {
+  const crvios_camera_calibration& cam = calibration_.cameras[camera];
+  const uint32_t w = cam.width, h = cam.height;
+  out.assign(static_cast<size_t>(w) * h, 0);
+  const double cx = cam.intrinsics[2], cy = cam.intrinsics[3];
+  const double c = std::cos(angle), s = std::sin(angle);
+  constexpr double kBlock = 11.0;  // texture cell, pixels
+  for (uint32_t v = 0; v < h; ++v) {
+    for (uint32_t u = 0; u < w; ++u) {
+      const double du = u - cx, dv = v - cy;
+      const double x = c * du + s * dv, y = -s * du + c * dv;
+      const auto bx = static_cast<int32_t>(std::floor(x / kBlock));
+      const auto by = static_cast<int32_t>(std::floor(y / kBlock));
+      const uint32_t hv = hash3(bx, by, seed_);
+      // Blocks of random grey with a finer checker inside every other one:
+      // corners at two scales.
+      int value = 30 + static_cast<int>(hv % 196);
+      if ((hv >> 8) & 1) {
+        const auto fx = static_cast<int32_t>(std::floor(x / (kBlock / 3)));
+        const auto fy = static_cast<int32_t>(std::floor(y / (kBlock / 3)));
+        if (((fx + fy) & 1) != 0) value = 255 - value;
+      }
+      out[static_cast<size_t>(v) * w + u] = static_cast<uint8_t>(value);
+    }
+  }
+}
+
+const crvios_frame& SyntheticStream::frame(size_t index) {
+  const uint32_t cams = static_cast<uint32_t>(images_.size());
+  for (uint32_t k = 0; k < cams; ++k) {
+    render(frame_yaw_[index], k, pixels_[k]);
+    crvios_image& im = images_[k];
+    im = crvios_image{};
+    im.struct_size = sizeof im;
+    im.width = calibration_.cameras[k].width;
+    im.height = calibration_.cameras[k].height;
+    im.stride_bytes = im.width;
+    im.pixel_format = CRVIOS_PIXEL_GRAY8;
+    im.camera_index = k;
+    im.data = pixels_[k].data();
+  }
+  frame_ = crvios_frame{};
+  frame_.struct_size = sizeof frame_;
+  frame_.image_count = cams;
+  frame_.t_ns = frame_times_[index];
+  frame_.images = images_.data();
+  return frame_;
+}
+
+}  // namespace crvios::conformance

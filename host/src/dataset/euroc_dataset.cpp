@@ -1,0 +1,315 @@
+#include "crvios/host/dataset/euroc.hpp"
+
+#include "crvios/host/error.hpp"
+#include "dataset/euroc_index.hpp"
+#include "dataset/png_header.hpp"
+#include "dataset/sensor_yaml.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+namespace crvios::dataset {
+
+namespace fs = std::filesystem;
+using detail::CameraEntry;
+
+namespace {
+
+struct FrameEntry {
+  int64_t t_ns = 0;
+  std::vector<std::string> paths;    // one PNG per camera
+  std::vector<std::string> sources;  // "<data.csv>:<line>" per camera, for messages
+  bool bad = false;                  // found undecodable; skipped from then on
+};
+
+std::string where(const std::string& csv, long line) { return csv + ":" + std::to_string(line); }
+
+void require_dir(const fs::path& p, const std::string& what) {
+  std::error_code ec;
+  if (!fs::is_directory(p, ec)) throw InputError::at(p.string(), 0, "missing folder (expected " + what + ")");
+}
+
+void require_file(const fs::path& p, const std::string& what) {
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) throw InputError::at(p.string(), 0, "missing file (expected " + what + ")");
+}
+
+std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+
+}  // namespace
+
+struct EurocDataset::Impl {
+  std::string mav0;
+  OpenOptions options;
+  Calibration calibration;
+  std::optional<std::string> groundtruth;
+  std::vector<ImuSample> imu;  // the streamed span
+  size_t imu_in_file = 0;
+  std::vector<FrameEntry> frames;
+  std::vector<int64_t> frame_times;
+  size_t imu_pos = 0;
+  size_t frame_pos = 0;
+  SkipCounts skips;
+  std::vector<std::string> warnings;
+
+  void read_calibration(const fs::path& dir);
+  void build_frames(const fs::path& dir);
+  void read_imu(const fs::path& dir);
+  bool load(FrameEntry& entry, Frame& frame);
+};
+
+void EurocDataset::Impl::read_calibration(const fs::path& dir) {
+  for (int k = 0; k < options.cameras; ++k) {
+    const std::string name = "cam" + std::to_string(k);
+    const fs::path cam = dir / name;
+    require_dir(cam, "the " + name + " folder of a EuRoC ASL dataset: data.csv, data/*.png, sensor.yaml");
+    require_file(cam / "sensor.yaml", name + " calibration (T_BS, intrinsics, distortion)");
+    calibration.cameras.push_back(detail::read_camera_yaml((cam / "sensor.yaml").string(), name));
+  }
+  const fs::path imu = dir / "imu0";
+  require_dir(imu, "the imu0 folder of a EuRoC ASL dataset: data.csv, sensor.yaml");
+  require_file(imu / "sensor.yaml", "imu0 calibration (T_BS, rate, noise densities, random walks)");
+  calibration.imu = detail::read_imu_yaml((imu / "sensor.yaml").string());
+}
+
+void EurocDataset::Impl::build_frames(const fs::path& dir) {
+  std::vector<std::vector<CameraEntry>> lists;
+  std::vector<std::string> csvs;
+  for (int k = 0; k < options.cameras; ++k) {
+    const fs::path cam = dir / ("cam" + std::to_string(k));
+    require_file(cam / "data.csv", "the image index: #timestamp [ns],filename");
+    require_dir(cam / "data", "the folder of the PNG images listed in data.csv");
+    csvs.push_back((cam / "data.csv").string());
+    lists.push_back(detail::read_camera_csv(csvs.back()));
+    if (lists.back().empty()) throw InputError::at(csvs.back(), 0, "lists no image (expected rows t_ns,filename)");
+  }
+
+  // Stereo pairs by timestamp: a merge of the two sorted lists; an entry
+  // with no partner within the tolerance costs that frame.
+  std::vector<std::vector<const CameraEntry*>> tuples;
+  if (options.cameras == 1) {
+    for (const CameraEntry& e : lists[0]) tuples.push_back({&e});
+  } else {
+    const std::vector<CameraEntry>& a = lists[0];
+    const std::vector<CameraEntry>& b = lists[1];
+    size_t i = 0, j = 0;
+    auto unpaired = [&](int cam, const CameraEntry& e) {
+      ++skips.unpaired_frames;
+      warnings.push_back(where(csvs[static_cast<size_t>(cam)], e.line) + ": cam" + std::to_string(cam) + " frame " +
+                         std::to_string(e.t_ns) + " has no cam" + std::to_string(1 - cam) + " frame within " +
+                         std::to_string(options.pair_tolerance_ns) + " ns; stereo frame skipped");
+    };
+    while (i < a.size() || j < b.size()) {
+      if (i < a.size() && j < b.size() && std::llabs(a[i].t_ns - b[j].t_ns) <= options.pair_tolerance_ns) {
+        tuples.push_back({&a[i++], &b[j++]});
+      } else if (j >= b.size() || (i < a.size() && a[i].t_ns < b[j].t_ns)) {
+        unpaired(0, a[i++]);
+      } else {
+        unpaired(1, b[j++]);
+      }
+    }
+  }
+
+  for (const auto& tuple : tuples) {
+    FrameEntry f;
+    f.t_ns = tuple[0]->t_ns;
+    bool present = true;
+    for (size_t k = 0; k < tuple.size(); ++k) {
+      const fs::path png = dir / ("cam" + std::to_string(k)) / "data" / tuple[k]->filename;
+      f.paths.push_back(png.string());
+      f.sources.push_back(where(csvs[k], tuple[k]->line));
+      std::error_code ec;
+      if (!fs::is_regular_file(png, ec)) {
+        ++skips.missing_images;
+        warnings.push_back(f.sources.back() + ": image " + png.string() + " is listed but missing; frame " +
+                           std::to_string(f.t_ns) + " skipped");
+        present = false;
+        continue;
+      }
+      // A wrong size is a wrong calibration or a wrong folder, not damage:
+      // caught here, before a run starts.
+      const CameraCalibration& cal = calibration.cameras[k];
+      if (const auto size = detail::read_png_size(png.string()); size && (size->width != cal.width || size->height != cal.height))
+        throw InputError::at(png.string(), 0,
+                             "image is " + size_text(size->width, size->height) + " but cam" + std::to_string(k) +
+                                 "/sensor.yaml gives resolution " + size_text(cal.width, cal.height));
+    }
+    if (present) {
+      frame_times.push_back(f.t_ns);
+      frames.push_back(std::move(f));
+    }
+  }
+  if (frames.empty())
+    throw InputError::at(dir.string(), 0,
+                         "no usable frame: every image is unpaired or missing (see the data.csv files of the cameras)");
+}
+
+void EurocDataset::Impl::read_imu(const fs::path& dir) {
+  const fs::path csv = dir / "imu0" / "data.csv";
+  require_file(csv, "the IMU samples: #timestamp [ns],w_x,w_y,w_z [rad/s],a_x,a_y,a_z [m/s^2]");
+  std::vector<ImuSample> all = detail::read_imu_csv(csv.string());
+  imu_in_file = all.size();
+  if (all.empty()) throw InputError::at(csv.string(), 0, "lists no IMU sample");
+
+  const int64_t first_frame = frames.front().t_ns, last_frame = frames.back().t_ns;
+  const size_t before = static_cast<size_t>(std::count_if(frames.begin(), frames.end(), [&](const FrameEntry& f) {
+    return f.t_ns < all.front().t_ns;
+  }));
+  const size_t after = static_cast<size_t>(std::count_if(frames.begin(), frames.end(), [&](const FrameEntry& f) {
+    return f.t_ns > all.back().t_ns;
+  }));
+  if (before > 0)
+    warnings.push_back(csv.string() + ": " + std::to_string(before) + " frames lie before the first IMU sample (" +
+                       std::to_string(all.front().t_ns) + " ns); they have no inertial data before them");
+  if (after > 0)
+    warnings.push_back(csv.string() + ": " + std::to_string(after) + " frames lie after the last IMU sample (" +
+                       std::to_string(all.back().t_ns) + " ns); they have no inertial data up to them");
+
+  auto begin = all.begin();
+  if (options.imu_lead_s >= 0 && options.imu_lead_s < 1e6) {
+    const int64_t from = first_frame - static_cast<int64_t>(std::llround(options.imu_lead_s * 1e9));
+    begin = std::lower_bound(all.begin(), all.end(), from, [](const ImuSample& s, int64_t t) { return s.t_ns < t; });
+  }
+  auto end = all.end();
+  if (options.trim_imu_after_last_frame) {
+    end = std::lower_bound(begin, all.end(), last_frame, [](const ImuSample& s, int64_t t) { return s.t_ns < t; });
+    if (end != all.end()) ++end;
+  }
+  imu.assign(begin, end);
+
+  // A gap in the IMU stream silently stretches one propagation step; say so.
+  const double period_ns = 1e9 / calibration.imu.rate_hz;
+  size_t gaps = 0;
+  for (size_t k = 1; k < imu.size(); ++k) {
+    const int64_t dt = imu[k].t_ns - imu[k - 1].t_ns;
+    if (static_cast<double>(dt) > 4.0 * period_ns && ++gaps <= 10)
+      warnings.push_back(csv.string() + ": gap of " + std::to_string(static_cast<double>(dt) * 1e-6) +
+                         " ms in the IMU samples after " + std::to_string(imu[k - 1].t_ns) + " ns (rate_hz " +
+                         std::to_string(calibration.imu.rate_hz) + ")");
+  }
+  if (gaps > 10) warnings.push_back(csv.string() + ": " + std::to_string(gaps - 10) + " more IMU gaps not listed");
+}
+
+bool EurocDataset::Impl::load(FrameEntry& entry, Frame& frame) {
+  frame.images.resize(entry.paths.size());
+  for (size_t k = 0; k < entry.paths.size(); ++k) {
+    cv::Mat image;
+    std::string reason = "cannot be decoded";
+    std::error_code ec;
+    const bool exists = fs::is_regular_file(entry.paths[k], ec);
+    if (!exists) {
+      reason = "is missing (removed after the dataset was opened)";
+    } else {
+      try {
+        image = cv::imread(entry.paths[k], cv::IMREAD_GRAYSCALE);
+      } catch (const cv::Exception& e) {
+        // OpenCV throws rather than returns empty for some damage (e.g. an
+        // absurd size in a non-PNG header).
+        reason += std::string(" (") + e.err + ")";
+      }
+    }
+    if (image.empty()) {
+      ++(exists ? skips.unreadable_images : skips.missing_images);
+      warnings.push_back(entry.sources[k] + ": image " + entry.paths[k] + " " + reason + "; frame " +
+                         std::to_string(entry.t_ns) + " skipped");
+      entry.bad = true;
+      return false;
+    }
+    const CameraCalibration& cal = calibration.cameras[k];
+    if (image.cols != cal.width || image.rows != cal.height)
+      throw InputError::at(entry.paths[k], 0,
+                           "image is " + size_text(image.cols, image.rows) + " but cam" + std::to_string(k) +
+                               "/sensor.yaml gives resolution " + size_text(cal.width, cal.height));
+    frame.images[k] = std::move(image);
+  }
+  frame.t_ns = entry.t_ns;
+  frame.paths = entry.paths;
+  return true;
+}
+
+EurocDataset EurocDataset::open(const std::string& root, const OpenOptions& options) {
+  if (options.cameras != 1 && options.cameras != 2)
+    throw InputError("dataset cameras must be 1 (mono) or 2 (stereo), got " + std::to_string(options.cameras));
+  if (options.pair_tolerance_ns < 0)
+    throw InputError("dataset pair tolerance must be >= 0 ns, got " + std::to_string(options.pair_tolerance_ns));
+  if (std::isnan(options.imu_lead_s)) throw InputError("dataset IMU lead must be a number of seconds, got NaN");
+  fs::path dir(root);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError::at(root, 0, "missing folder (expected a EuRoC ASL dataset folder)");
+  if (!fs::is_directory(dir / "mav0", ec)) {
+    if (dir.filename() != "mav0" && !(dir.filename().empty() && dir.parent_path().filename() == "mav0"))
+      throw InputError::at((dir / "mav0").string(), 0,
+                           "missing folder (expected a EuRoC ASL dataset: <dir>/mav0/cam0, cam1, imu0)");
+  } else {
+    dir /= "mav0";
+  }
+
+  auto impl = std::make_unique<Impl>();
+  impl->mav0 = dir.lexically_normal().string();
+  impl->options = options;
+  impl->read_calibration(dir);
+  impl->build_frames(dir);
+  impl->read_imu(dir);
+  const fs::path gt = dir / "state_groundtruth_estimate0" / "data.csv";
+  if (fs::is_regular_file(gt, ec)) impl->groundtruth = gt.string();
+  return EurocDataset(std::move(impl));
+}
+
+EurocDataset::EurocDataset(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+EurocDataset::EurocDataset(EurocDataset&&) noexcept = default;
+EurocDataset& EurocDataset::operator=(EurocDataset&&) noexcept = default;
+EurocDataset::~EurocDataset() = default;
+
+const std::string& EurocDataset::mav0_path() const { return impl_->mav0; }
+const Calibration& EurocDataset::calibration() const { return impl_->calibration; }
+std::optional<std::string> EurocDataset::groundtruth_path() const { return impl_->groundtruth; }
+size_t EurocDataset::frame_count() const { return impl_->frames.size(); }
+size_t EurocDataset::imu_count() const { return impl_->imu.size(); }
+size_t EurocDataset::imu_count_in_file() const { return impl_->imu_in_file; }
+
+int64_t EurocDataset::start_ns() const {
+  const int64_t f = impl_->frames.front().t_ns;
+  return impl_->imu.empty() ? f : std::min(f, impl_->imu.front().t_ns);
+}
+
+int64_t EurocDataset::end_ns() const {
+  const int64_t f = impl_->frames.back().t_ns;
+  return impl_->imu.empty() ? f : std::max(f, impl_->imu.back().t_ns);
+}
+
+double EurocDataset::duration_s() const { return static_cast<double>(end_ns() - start_ns()) * 1e-9; }
+double EurocDataset::camera_rate_hz() const { return impl_->calibration.cameras.front().rate_hz; }
+const std::vector<int64_t>& EurocDataset::frame_times_ns() const { return impl_->frame_times; }
+
+bool EurocDataset::next(Event& out) {
+  Impl& s = *impl_;
+  for (;;) {
+    const bool has_imu = s.imu_pos < s.imu.size();
+    const bool has_frame = s.frame_pos < s.frames.size();
+    if (!has_imu && !has_frame) return false;
+    if (has_imu && (!has_frame || s.imu[s.imu_pos].t_ns <= s.frames[s.frame_pos].t_ns)) {
+      out.kind = Event::Kind::Imu;
+      out.imu = s.imu[s.imu_pos++];
+      return true;
+    }
+    const size_t index = s.frame_pos++;
+    FrameEntry& entry = s.frames[index];
+    if (entry.bad || !s.load(entry, out.frame)) continue;
+    out.kind = Event::Kind::Frame;
+    out.frame.index = index;
+    return true;
+  }
+}
+
+void EurocDataset::rewind() {
+  impl_->imu_pos = 0;
+  impl_->frame_pos = 0;
+}
+
+const SkipCounts& EurocDataset::skips() const { return impl_->skips; }
+const std::vector<std::string>& EurocDataset::warnings() const { return impl_->warnings; }
+
+}  // namespace crvios::dataset

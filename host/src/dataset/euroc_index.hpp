@@ -1,0 +1,25 @@
+// The CSV indexes of a EuRoC folder: cam<k>/data.csv and imu0/data.csv.
+#pragma once
+
+#include "crvios/host/dataset/euroc.hpp"
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace crvios::dataset::detail {
+
+struct CameraEntry {
+  int64_t t_ns = 0;
+  std::string filename;  ///< relative to cam<k>/data/
+  long line = 0;         ///< line in data.csv, for messages
+};
+
+/// Rows "t_ns,filename", strictly increasing in time. Throws InputError.
+std::vector<CameraEntry> read_camera_csv(const std::string& path);
+
+/// Rows "t_ns,wx,wy,wz,ax,ay,az", strictly increasing in time, all finite.
+/// Throws InputError.
+std::vector<ImuSample> read_imu_csv(const std::string& path);
+
+}  // namespace crvios::dataset::detail

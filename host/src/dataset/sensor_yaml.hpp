@@ -1,0 +1,16 @@
+// The EuRoC (Kalibr-style) sensor.yaml files of cameras and the IMU.
+#pragma once
+
+#include "crvios/host/calibration.hpp"
+
+#include <string>
+
+namespace crvios::dataset::detail {
+
+/// Reads a camera sensor.yaml. Throws InputError with file:line and the key.
+CameraCalibration read_camera_yaml(const std::string& path, const std::string& name);
+
+/// Reads an IMU sensor.yaml. Throws InputError with file:line and the key.
+ImuCalibration read_imu_yaml(const std::string& path);
+
+}  // namespace crvios::dataset::detail

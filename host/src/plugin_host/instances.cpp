@@ -1,0 +1,234 @@
+#include "crvios/host/plugin_host/instances.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+#include "crvios/host/plugin_host/plugin_library.hpp"
+
+namespace crvios::plugin_host {
+
+std::string status_name(int32_t status) {
+  switch (status) {
+    case CRVIOS_OK: return "CRVIOS_OK";
+    case CRVIOS_NOT_READY: return "CRVIOS_NOT_READY";
+    case CRVIOS_ERR_INVALID_ARGUMENT: return "CRVIOS_ERR_INVALID_ARGUMENT";
+    case CRVIOS_ERR_UNKNOWN_ID: return "CRVIOS_ERR_UNKNOWN_ID";
+    case CRVIOS_ERR_OUT_OF_RANGE: return "CRVIOS_ERR_OUT_OF_RANGE";
+    case CRVIOS_ERR_BAD_STATE: return "CRVIOS_ERR_BAD_STATE";
+    case CRVIOS_ERR_UNSUPPORTED: return "CRVIOS_ERR_UNSUPPORTED";
+    case CRVIOS_ERR_OUT_OF_ORDER: return "CRVIOS_ERR_OUT_OF_ORDER";
+    case CRVIOS_ERR_BAD_CONFIG: return "CRVIOS_ERR_BAD_CONFIG";
+    case CRVIOS_ERR_BUFFER_TOO_SMALL: return "CRVIOS_ERR_BUFFER_TOO_SMALL";
+    case CRVIOS_ERR_INTERNAL: return "CRVIOS_ERR_INTERNAL";
+    default: return "status " + std::to_string(status);
+  }
+}
+
+namespace {
+
+std::string fixed_string(const char* s, size_t capacity) {
+  // A plugin may forget the NUL: never read past the buffer.
+  return std::string(s, strnlen(s, capacity));
+}
+
+template <class V>
+std::vector<crvios_param_info> read_params(const V* raw) {
+  std::vector<crvios_param_info> out;
+  const uint32_t count = raw->param_count(raw);
+  for (uint32_t i = 0; i < count; ++i) {
+    crvios_param_info info{};
+    info.struct_size = sizeof info;
+    if (raw->param_info(raw, i, &info) != CRVIOS_OK) continue;
+    info.id[sizeof info.id - 1] = '\0';
+    info.name[sizeof info.name - 1] = '\0';
+    info.unit[sizeof info.unit - 1] = '\0';
+    out.push_back(info);
+  }
+  return out;
+}
+
+template <class V>
+std::string read_error(const V* raw) {
+  char buffer[CRVIOS_TEXT_SIZE * 4] = {0};
+  raw->last_error(raw, buffer, sizeof buffer);
+  return fixed_string(buffer, sizeof buffer);
+}
+
+}  // namespace
+
+ParamDescriptor to_descriptor(const crvios_param_info& info) {
+  ParamDescriptor d;
+  d.id = fixed_string(info.id, sizeof info.id);
+  d.name = fixed_string(info.name, sizeof info.name);
+  d.unit = fixed_string(info.unit, sizeof info.unit);
+  d.integer = info.type == CRVIOS_PARAM_INTEGER;
+  d.online = info.mutability == CRVIOS_PARAM_ONLINE;
+  d.min_value = info.min_value;
+  d.max_value = info.max_value;
+  d.default_value = info.default_value;
+  return d;
+}
+
+// ---------------------------------------------------------------- estimator
+
+EstimatorInstance::EstimatorInstance(std::shared_ptr<const PluginLibrary> library, const crvios_estimator* raw,
+                                     std::string plugin_id)
+    : library_(std::move(library)), raw_(raw), plugin_id_(std::move(plugin_id)) {}
+
+EstimatorInstance::~EstimatorInstance() { reset(); }
+
+EstimatorInstance::EstimatorInstance(EstimatorInstance&& other) noexcept
+    : library_(std::move(other.library_)), raw_(other.raw_), plugin_id_(std::move(other.plugin_id_)) {
+  other.raw_ = nullptr;
+}
+
+EstimatorInstance& EstimatorInstance::operator=(EstimatorInstance&& other) noexcept {
+  if (this != &other) {
+    reset();
+    library_ = std::move(other.library_);
+    raw_ = other.raw_;
+    plugin_id_ = std::move(other.plugin_id_);
+    other.raw_ = nullptr;
+  }
+  return *this;
+}
+
+void EstimatorInstance::reset() {
+  if (raw_ != nullptr) raw_->destroy(raw_);
+  raw_ = nullptr;
+  library_.reset();  // after destroy: the code must stay mapped until then
+}
+
+std::vector<crvios_param_info> EstimatorInstance::params() const { return read_params(raw_); }
+int32_t EstimatorInstance::param_get(const std::string& id, double* value) const {
+  return raw_->param_get(raw_, id.c_str(), value);
+}
+std::optional<double> EstimatorInstance::param(const std::string& id) const {
+  double v = 0;
+  if (param_get(id, &v) != CRVIOS_OK) return std::nullopt;
+  return v;
+}
+int32_t EstimatorInstance::set_param(const std::string& id, double value) {
+  return raw_->param_set(raw_, id.c_str(), value);
+}
+int32_t EstimatorInstance::start() { return raw_->start(raw_); }
+int32_t EstimatorInstance::add_imu(const crvios_imu_sample& sample) { return raw_->add_imu(raw_, &sample); }
+int32_t EstimatorInstance::add_frame(const crvios_frame& frame) { return raw_->add_frame(raw_, &frame); }
+int32_t EstimatorInstance::get_state(crvios_state& out) const {
+  out = crvios_state{};
+  out.struct_size = sizeof out;
+  return raw_->get_state(raw_, &out);
+}
+int32_t EstimatorInstance::get_frame_stats(crvios_frame_stats& out) const {
+  out = crvios_frame_stats{};
+  out.struct_size = sizeof out;
+  return raw_->get_frame_stats(raw_, &out);
+}
+std::string EstimatorInstance::last_error() const { return read_error(raw_); }
+const void* EstimatorInstance::get_extension(const std::string& extension_id) const {
+  return raw_->get_extension ? raw_->get_extension(raw_, extension_id.c_str()) : nullptr;
+}
+
+// ------------------------------------------------------------------- policy
+
+PolicyInstance::PolicyInstance(std::shared_ptr<const PluginLibrary> library, const crvios_policy* raw,
+                               std::string plugin_id)
+    : library_(std::move(library)), raw_(raw), plugin_id_(std::move(plugin_id)) {}
+
+PolicyInstance::~PolicyInstance() { reset(); }
+
+PolicyInstance::PolicyInstance(PolicyInstance&& other) noexcept
+    : library_(std::move(other.library_)), raw_(other.raw_), plugin_id_(std::move(other.plugin_id_)) {
+  other.raw_ = nullptr;
+}
+
+PolicyInstance& PolicyInstance::operator=(PolicyInstance&& other) noexcept {
+  if (this != &other) {
+    reset();
+    library_ = std::move(other.library_);
+    raw_ = other.raw_;
+    plugin_id_ = std::move(other.plugin_id_);
+    other.raw_ = nullptr;
+  }
+  return *this;
+}
+
+void PolicyInstance::reset() {
+  if (raw_ != nullptr) raw_->destroy(raw_);
+  raw_ = nullptr;
+  library_.reset();
+}
+
+std::vector<crvios_param_info> PolicyInstance::params() const { return read_params(raw_); }
+int32_t PolicyInstance::param_get(const std::string& id, double* value) const {
+  return raw_->param_get(raw_, id.c_str(), value);
+}
+std::optional<double> PolicyInstance::param(const std::string& id) const {
+  double v = 0;
+  if (param_get(id, &v) != CRVIOS_OK) return std::nullopt;
+  return v;
+}
+int32_t PolicyInstance::set_param(const std::string& id, double value) {
+  return raw_->param_set(raw_, id.c_str(), value);
+}
+
+namespace {
+
+// Host-owned buffers of one decide/start call.
+struct DecisionBuffers {
+  crvios_decision abi{};
+  crvios_param_change changes[PolicyInstance::kChangeCapacity]{};
+  crvios_diagnostic diagnostics[PolicyInstance::kDiagnosticCapacity]{};
+  DecisionBuffers() {
+    abi.struct_size = sizeof abi;
+    abi.changes = changes;
+    abi.change_capacity = PolicyInstance::kChangeCapacity;
+    abi.diagnostics = diagnostics;
+    abi.diagnostic_capacity = PolicyInstance::kDiagnosticCapacity;
+  }
+  void copy_to(Decision& out) const {
+    out.drop = abi.drop != 0;
+    out.reason = fixed_string(abi.reason, sizeof abi.reason);
+    out.changes.clear();
+    out.diagnostics.clear();
+    const uint32_t nc = std::min(abi.change_count, PolicyInstance::kChangeCapacity);
+    const uint32_t nd = std::min(abi.diagnostic_count, PolicyInstance::kDiagnosticCapacity);
+    for (uint32_t i = 0; i < nc; ++i) {
+      crvios_param_change c = changes[i];
+      c.id[sizeof c.id - 1] = '\0';
+      out.changes.push_back(c);
+    }
+    for (uint32_t i = 0; i < nd; ++i) {
+      crvios_diagnostic d = diagnostics[i];
+      d.key[sizeof d.key - 1] = '\0';
+      out.diagnostics.push_back(d);
+    }
+  }
+};
+
+}  // namespace
+
+int32_t PolicyInstance::start(const crvios_policy_context& context, Decision& initial) {
+  DecisionBuffers b;
+  const int32_t status = raw_->start(raw_, &context, &b.abi);
+  b.copy_to(initial);
+  initial.drop = false;
+  return status;
+}
+int32_t PolicyInstance::add_imu(const crvios_imu_sample& sample) { return raw_->add_imu(raw_, &sample); }
+int32_t PolicyInstance::add_resource(const crvios_resource_sample& sample) {
+  return raw_->add_resource(raw_, &sample);
+}
+int32_t PolicyInstance::decide(const crvios_frame_context& frame, Decision& out) {
+  DecisionBuffers b;
+  const int32_t status = raw_->decide(raw_, &frame, &b.abi);
+  b.copy_to(out);
+  return status;
+}
+int32_t PolicyInstance::frame_done(const crvios_frame_outcome& outcome) { return raw_->frame_done(raw_, &outcome); }
+std::string PolicyInstance::last_error() const { return read_error(raw_); }
+const void* PolicyInstance::get_extension(const std::string& extension_id) const {
+  return raw_->get_extension ? raw_->get_extension(raw_, extension_id.c_str()) : nullptr;
+}
+
+}  // namespace crvios::plugin_host

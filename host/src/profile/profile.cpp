@@ -1,0 +1,259 @@
+#include "crvios/host/profile/profile.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "crvios/host/error.hpp"
+#include "profile/json_check.hpp"
+#include "profile/suggest.hpp"
+
+namespace crvios::profile {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+using detail::Checker;
+using detail::child_path;
+using detail::describe;
+
+std::string Issue::str() const {
+  std::string out = file;
+  if (!json_path.empty()) out += (out.empty() ? "" : ": ") + json_path;
+  return out + (out.empty() ? "" : ": ") + message;
+}
+
+namespace {
+
+const std::vector<std::string> kTopKeys = {"$schema", "name",          "description", "estimator", "policies",
+                                           "resources", "player",     "dataset",     "plugin_dirs", "output"};
+const std::vector<std::string> kPluginKeys = {"plugin", "params", "config"};
+const std::vector<std::string> kPlayerKeys = {"mode", "rate", "queue_size"};
+const std::vector<std::string> kDatasetKeys = {"cameras"};
+const std::vector<std::string> kOutputKeys = {"progress"};
+
+const std::regex& id_pattern() {
+  static const std::regex re("[a-z0-9_.-]+");
+  return re;
+}
+const std::regex& name_pattern() {
+  static const std::regex re("[A-Za-z0-9_.+-]+");
+  return re;
+}
+
+PluginSection parse_plugin(Checker& check, const json& j, const std::string& path) {
+  PluginSection section;
+  section.json_path = path;
+  if (!check.object(j, path, kPluginKeys, {"plugin"})) return section;
+  if (auto id = check.string(j, path, "plugin")) {
+    if (!std::regex_match(*id, id_pattern()))
+      check.error(child_path(path, "plugin"),
+                  "expected a plugin id of [a-z0-9_.-]+, found " + describe(j.at("plugin")));
+    section.plugin = *id;
+  }
+  if (j.contains("params")) {
+    const std::string params_path = child_path(path, "params");
+    const json& params = j.at("params");
+    if (!params.is_object()) {
+      check.error(params_path, "expected an object {\"parameter.id\": number, ...}, found " + describe(params));
+    } else {
+      for (const auto& [id, value] : params.items()) {
+        if (!value.is_number()) {
+          check.error(child_path(params_path, id), "expected a number, found " + describe(value));
+          continue;
+        }
+        section.params[id] = value.get<double>();
+      }
+    }
+  }
+  if (j.contains("config")) {
+    const json& config = j.at("config");
+    if (!config.is_object())
+      check.error(child_path(path, "config"), "expected an object (given to the plugin as JSON text), found " +
+                                                  describe(config));
+    else
+      section.config_json = config.dump();
+  }
+  return section;
+}
+
+void parse_player(Checker& check, const json& j, PlayerSettings& out) {
+  const std::string path = "/player";
+  if (!check.object(j, path, kPlayerKeys)) return;
+  if (auto mode = check.choice(j, path, "mode", {"offline", "realtime"}))
+    out.mode = *mode == "realtime" ? PlayerMode::Realtime : PlayerMode::Offline;
+  if (auto rate = check.number(j, path, "rate", 0.0, 1000.0, /*min_exclusive=*/true)) out.rate = *rate;
+  if (auto q = check.integer(j, path, "queue_size", 1, 10000)) out.queue_size = static_cast<size_t>(*q);
+}
+
+void parse_document(Checker& check, const json& j, const fs::path& base_dir, Profile& p) {
+  if (!check.object(j, "", kTopKeys, {"name", "estimator"})) return;
+  if (auto name = check.string(j, "", "name")) {
+    if (!std::regex_match(*name, name_pattern()))
+      check.error("/name", "expected a non-empty name of [A-Za-z0-9_.+-] (it names the run folder), found " +
+                               describe(j.at("name")));
+    p.name = *name;
+  }
+  if (auto d = check.string(j, "", "description")) p.description = *d;
+  check.string(j, "", "$schema");
+  if (j.contains("estimator")) p.estimator = parse_plugin(check, j.at("estimator"), "/estimator");
+  if (j.contains("policies")) {
+    const json& policies = j.at("policies");
+    if (!policies.is_array()) {
+      check.error("/policies", "expected an array of {\"plugin\": ..., \"params\": ..., \"config\": ...}, found " +
+                                   describe(policies));
+    } else {
+      for (size_t i = 0; i < policies.size(); ++i)
+        p.policies.push_back(parse_plugin(check, policies.at(i), child_path("/policies", i)));
+    }
+  }
+  if (j.contains("resources")) {
+    const json& r = j.at("resources");
+    if (!r.is_object()) {
+      check.error("/resources", "expected an object, found " + describe(r));
+    } else {
+      try {
+        p.resources = resources::parse_resource_settings(r, check.file(), "/resources");
+      } catch (const InputError& e) {
+        // Its message already names the file and the path.
+        check.error("", e.what());
+      }
+    }
+  }
+  if (j.contains("player")) parse_player(check, j.at("player"), p.player);
+  if (j.contains("dataset") && check.object(j.at("dataset"), "/dataset", kDatasetKeys)) {
+    if (auto c = check.integer(j.at("dataset"), "/dataset", "cameras", 1, 2)) p.dataset.cameras = static_cast<int>(*c);
+  }
+  if (j.contains("plugin_dirs")) {
+    const json& dirs = j.at("plugin_dirs");
+    if (!dirs.is_array()) {
+      check.error("/plugin_dirs", "expected an array of folder names, found " + describe(dirs));
+    } else {
+      for (size_t i = 0; i < dirs.size(); ++i) {
+        if (!dirs.at(i).is_string() || dirs.at(i).get<std::string>().empty()) {
+          check.error(child_path("/plugin_dirs", i), "expected a non-empty folder name, found " + describe(dirs.at(i)));
+          continue;
+        }
+        const fs::path dir(dirs.at(i).get<std::string>());
+        p.plugin_dirs.push_back(dir.is_absolute() ? dir : (base_dir / dir).lexically_normal());
+      }
+    }
+  }
+  if (j.contains("output") && check.object(j.at("output"), "/output", kOutputKeys)) {
+    if (auto progress = check.boolean(j.at("output"), "/output", "progress")) p.output.progress = *progress;
+  }
+}
+
+}  // namespace
+
+json Profile::resolved() const {
+  auto plugin_json = [](const PluginSection& s) {
+    json params = json::object();
+    for (const auto& [id, value] : s.params) params[id] = value;
+    return json{{"plugin", s.plugin}, {"params", params}, {"config", json::parse(s.config_json)}};
+  };
+  json out;
+  out["name"] = name;
+  out["description"] = description;
+  out["estimator"] = plugin_json(estimator);
+  out["policies"] = json::array();
+  for (const auto& policy : policies) out["policies"].push_back(plugin_json(policy));
+  out["resources"] = source.is_object() && source.contains("resources") ? source.at("resources") : json::object();
+  out["player"] = {{"mode", player.mode == PlayerMode::Realtime ? "realtime" : "offline"},
+                   {"rate", player.rate},
+                   {"queue_size", player.queue_size}};
+  out["dataset"] = {{"cameras", dataset.cameras}};
+  out["plugin_dirs"] = json::array();
+  for (const auto& d : plugin_dirs) out["plugin_dirs"].push_back(d.string());
+  out["output"] = {{"progress", output.progress}};
+  out["source_file"] = file.string();
+  return out;
+}
+
+std::vector<Issue> check_profile_text(const std::string& text, const std::string& file, const fs::path& base_dir,
+                                      Profile& out) {
+  std::vector<Issue> issues;
+  out = Profile{};
+  out.file = file;
+  auto j = detail::parse_json_text(text, file, issues);
+  if (!j) return issues;
+  out.source = *j;
+  Checker check(file, issues);
+  parse_document(check, *j, base_dir, out);
+  return issues;
+}
+
+Profile parse_profile_text(const std::string& text, const std::string& file, const fs::path& base_dir) {
+  Profile p;
+  const auto issues = check_profile_text(text, file, base_dir, p);
+  if (!issues.empty()) {
+    std::string message = "profile " + file + " has " + std::to_string(issues.size()) +
+                          (issues.size() == 1 ? " problem:" : " problems:");
+    for (const auto& issue : issues) message += "\n  " + issue.str();
+    throw InputError(message);
+  }
+  return p;
+}
+
+namespace {
+std::string read_file(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot open profile (" + std::strerror(errno) + ")");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+}  // namespace
+
+Profile load_profile(const fs::path& file) {
+  std::error_code ec;
+  if (fs::is_directory(file, ec)) throw InputError(file.string() + ": is a folder, expected a profile .json file");
+  const std::string text = read_file(file);
+  const fs::path absolute = fs::absolute(file, ec);
+  Profile p = parse_profile_text(text, file.string(), (ec ? file : absolute).parent_path());
+  p.file = file;
+  return p;
+}
+
+void apply_override(Profile& profile, const std::string& assignment) {
+  const size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == assignment.size())
+    throw InputError("--set " + assignment + ": expected id=value or policy:id=value");
+  std::string target = assignment.substr(0, eq);
+  const std::string value_text = assignment.substr(eq + 1);
+  errno = 0;
+  char* end = nullptr;
+  const double value = std::strtod(value_text.c_str(), &end);
+  if (end == value_text.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(value))
+    throw InputError("--set " + assignment + ": expected a finite number after '=', found '" + value_text + "'");
+  PluginSection* section = &profile.estimator;
+  json* params = nullptr;
+  const size_t colon = target.find(':');
+  if (colon != std::string::npos) {
+    const std::string policy_id = target.substr(0, colon);
+    target = target.substr(colon + 1);
+    section = nullptr;
+    std::vector<std::string> ids;
+    for (size_t i = 0; i < profile.policies.size(); ++i) {
+      ids.push_back(profile.policies[i].plugin);
+      if (profile.policies[i].plugin == policy_id && section == nullptr) {
+        section = &profile.policies[i];
+        params = &profile.source["policies"][i]["params"];
+      }
+    }
+    if (section == nullptr)
+      throw InputError("--set " + assignment + ": the profile has no policy '" + policy_id + "'" +
+                       detail::did_you_mean(policy_id, ids) + " (its policies: " +
+                       (ids.empty() ? std::string("none") : detail::join(ids)) + ")");
+  } else {
+    params = &profile.source["estimator"]["params"];
+  }
+  if (target.empty()) throw InputError("--set " + assignment + ": empty parameter id");
+  section->params[target] = value;
+  (*params)[target] = value;
+}
+
+}  // namespace crvios::profile

@@ -1,0 +1,27 @@
+#include "run/euroc_source.hpp"
+
+namespace crvios::run::detail {
+
+bool EurocSource::next(SensorEvent& out) {
+  if (!dataset_.next(event_)) return false;
+  if (event_.kind == dataset::Event::Kind::Imu) {
+    out.kind = SensorEvent::Kind::Imu;
+    out.t_ns = event_.imu.t_ns;
+    out.imu = crvios_imu_sample{};
+    out.imu.struct_size = sizeof out.imu;
+    out.imu.t_ns = event_.imu.t_ns;
+    for (int k = 0; k < 3; ++k) {
+      out.imu.gyro_i[k] = event_.imu.gyro_i[k];
+      out.imu.accel_i[k] = event_.imu.accel_i[k];
+    }
+    out.images.clear();
+  } else {
+    out.kind = SensorEvent::Kind::Frame;
+    out.t_ns = event_.frame.t_ns;
+    out.frame_index = event_.frame.index;
+    out.images = std::move(event_.frame.images);
+  }
+  return true;
+}
+
+}  // namespace crvios::run::detail

@@ -1,0 +1,204 @@
+#include "crvios/host/run/run.hpp"
+
+#include <chrono>
+#include <ctime>
+#include <system_error>
+
+#include "crvios/host/dataset/euroc.hpp"
+#include "crvios/host/error.hpp"
+#include "crvios/host/eval/ate.hpp"
+#include "crvios/host/eval/trajectory.hpp"
+#include "crvios/host/resources/monitor.hpp"
+#include "crvios/host/run/profile_plugins.hpp"
+#include "crvios/host/run/progress.hpp"
+#include "crvios/host/run/run_log.hpp"
+#include "run/euroc_source.hpp"
+
+namespace crvios::run {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+fs::path default_run_dir(const std::string& profile_name) {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y%m%dT%H%M%SZ", &utc);
+  return fs::path("runs") / (profile_name + "-" + stamp);
+}
+
+namespace {
+
+/// Counts, progress and the periodic partial summary, around the run log.
+class RunObserver : public PlayerObserver {
+ public:
+  RunObserver(RunLog& log, Progress& progress, const fs::path& summary_path, json summary_base, double period_s)
+      : log_(log),
+        progress_(progress),
+        summary_path_(summary_path),
+        base_(std::move(summary_base)),
+        period_(period_s),
+        last_write_(std::chrono::steady_clock::now()) {}
+
+  void on_start(const std::vector<std::string>& ids) override { log_.on_start(ids); }
+  void on_pose(const crvios_state& s) override { log_.on_pose(s); }
+  void on_message(const std::string& m) override { log_.on_message(m); }
+  void on_frame(const FrameRecord& r) override {
+    log_.on_frame(r);
+    ++frames_;
+    switch (r.outcome) {
+      case FrameOutcome::Processed: ++processed_; break;
+      case FrameOutcome::Dropped: ++dropped_; break;
+      case FrameOutcome::Lost: ++lost_; break;
+      case FrameOutcome::Failed: ++failed_; break;
+    }
+    progress_.update(frames_);
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last_write_).count() >= period_) {
+      last_write_ = now;
+      json partial = base_;
+      partial["complete"] = false;
+      partial["frames_total"] = frames_;
+      partial["frames_processed"] = processed_;
+      partial["frames_dropped_policy"] = dropped_;
+      partial["frames_lost_lag"] = lost_;
+      partial["frames_failed"] = failed_;
+      partial["last_t_ns"] = r.t_ns;
+      write_file_atomically(summary_path_, partial.dump(2) + "\n");
+    }
+  }
+
+ private:
+  RunLog& log_;
+  Progress& progress_;
+  fs::path summary_path_;
+  json base_;
+  double period_;
+  std::chrono::steady_clock::time_point last_write_;
+  size_t frames_ = 0, processed_ = 0, dropped_ = 0, lost_ = 0, failed_ = 0;
+};
+
+json ate_json(const fs::path& gt_path, const fs::path& est_path) {
+  json out;
+  out["groundtruth"] = gt_path.string();
+  try {
+    const eval::Trajectory gt = eval::read_trajectory(gt_path.string());
+    const eval::Trajectory est = eval::read_trajectory(est_path.string());
+    const eval::AteResult ate = eval::compute_ate(gt, est, eval::Alignment::PosYaw);
+    out["ate_alignment"] = "posyaw";
+    out["ate_trans_rmse_m"] = ate.trans_rmse_m;
+    out["ate_rot_rmse_deg"] = ate.rot_rmse_deg;
+    out["ate_trans_max_m"] = ate.trans_max_m;
+    out["ate_matched_poses"] = ate.matched;
+  } catch (const std::exception& e) {
+    // No estimate (empty trajectory), no overlap with the ground truth ...:
+    // the run still is a run; say why there is no accuracy.
+    out["ate_error"] = e.what();
+  }
+  return out;
+}
+
+}  // namespace
+
+RunResult run_profile(const profile::Profile& profile, const RunOptions& options) {
+  dataset::OpenOptions open_options;
+  open_options.cameras = profile.dataset.cameras;
+  dataset::EurocDataset data = dataset::EurocDataset::open(options.dataset.string(), open_options);
+  const crvios_calibration calibration = data.calibration().to_abi();
+
+  plugin_host::PluginRegistry registry = make_registry(profile);
+  std::vector<profile::Issue> issues;
+  ProfilePlugins plugins = create_profile_plugins(profile, registry, calibration, issues);
+  if (!issues.empty()) {
+    std::string message = "profile " + profile.file.string() + " cannot run:";
+    for (const auto& i : issues) message += "\n  " + i.str();
+    throw InputError(message);
+  }
+  std::unique_ptr<resources::ResourceMonitor> monitor = resources::ResourceMonitor::create(profile.resources);
+
+  RunResult result;
+  result.out_dir = options.out_dir.empty() ? default_run_dir(profile.name) : options.out_dir;
+  std::error_code ec;
+  fs::create_directories(result.out_dir, ec);
+  if (ec) throw InputError(result.out_dir.string() + ": cannot create the run folder (" + ec.message() + ")");
+  write_file_atomically(result.out_dir / "profile.json", profile.resolved().dump(2) + "\n");
+
+  json summary;
+  summary["profile"] = profile.name;
+  summary["profile_file"] = profile.file.string();
+  summary["estimator"] = profile.estimator.plugin;
+  summary["policies"] = json::array();
+  for (const auto& p : profile.policies) summary["policies"].push_back(p.plugin);
+  summary["dataset"] = options.dataset.string();
+  summary["player_mode"] = profile.player.mode == profile::PlayerMode::Realtime ? "realtime" : "offline";
+  summary["player_rate"] = profile.player.rate;
+  summary["queue_size"] = profile.player.queue_size;
+
+  RunLog log(result.out_dir);
+  for (const auto& w : data.warnings()) log.on_message("dataset: " + w);
+  const size_t warnings_before = data.warnings().size();
+  Progress progress(data.frame_count(), options.progress && profile.output.progress);
+  RunObserver observer(log, progress, result.out_dir / "summary.json", summary, options.partial_summary_period_s);
+
+  std::vector<PolicyRef> policies;
+  for (const auto& p : plugins.policies) policies.push_back(PolicyRef{p.raw(), p.plugin_id()});
+  PlayerConfig config;
+  config.mode = profile.player.mode;
+  config.rate = profile.player.rate;
+  config.queue_size = profile.player.queue_size;
+  config.frame_rate_hz = data.camera_rate_hz();
+  Player player(plugins.estimator.raw(), profile.estimator.plugin, policies, monitor.get(), config, &observer);
+
+  const int64_t cpu_start = process_cpu_ns();
+  detail::EurocSource source(data);
+  result.stats = player.run(source);
+  const double cpu_seconds = static_cast<double>(process_cpu_ns() - cpu_start) * 1e-9;
+  progress.finish();
+  for (size_t i = warnings_before; i < data.warnings().size(); ++i) log.on_message("dataset: " + data.warnings()[i]);
+
+  const PlayerStats& s = result.stats;
+  const dataset::SkipCounts& skips = data.skips();
+  const double sequence_seconds = static_cast<double>(s.last_t_ns - s.first_t_ns) * 1e-9;
+  summary["complete"] = true;
+  summary["frames_total"] = s.frames_total;
+  summary["frames_processed"] = s.frames_processed;
+  summary["frames_dropped_policy"] = s.frames_dropped_policy;
+  summary["frames_lost_lag"] = s.frames_lost_lag;
+  summary["frames_failed"] = s.frames_failed;
+  summary["frames_skipped_dataset"] = skips.unpaired_frames + skips.unreadable_images + skips.missing_images;
+  summary["drops_refused_initializing"] = s.drops_refused_initializing;
+  summary["imu_samples"] = s.imu_samples;
+  summary["imu_refused"] = s.imu_refused;
+  summary["param_changes_applied"] = s.param_changes_applied;
+  summary["param_changes_refused"] = s.param_changes_refused;
+  summary["policy_errors"] = s.policy_errors;
+  summary["poses_written"] = log.poses_written();
+  summary["log_messages"] = log.messages();
+  summary["first_t_ns"] = s.first_t_ns;
+  summary["last_t_ns"] = s.last_t_ns;
+  summary["sequence_seconds"] = sequence_seconds;
+  summary["frame_span_seconds"] = static_cast<double>(s.last_frame_t_ns - s.first_frame_t_ns) * 1e-9;
+  summary["wall_seconds"] = s.wall_seconds;
+  summary["cpu_seconds"] = cpu_seconds;
+  summary["cpu_usage_percent"] = sequence_seconds > 0 ? cpu_seconds / sequence_seconds * 100.0 : 0.0;
+  summary["estimator_cpu_seconds"] = s.estimator_cpu_seconds;
+  summary["estimator_thread_pinned"] = s.pinned;
+  summary["parameters_final"] = json::object();
+  for (const auto& [id, value] : player.final_params()) summary["parameters_final"][id] = value;
+
+  std::optional<fs::path> gt = options.groundtruth;
+  if (!gt) {
+    if (auto p = data.groundtruth_path()) gt = fs::path(*p);
+  }
+  if (gt) {
+    summary.update(ate_json(*gt, result.out_dir / "trajectory.tum"));
+  } else {
+    summary["groundtruth"] = nullptr;
+  }
+  write_file_atomically(result.out_dir / "summary.json", summary.dump(2) + "\n");
+  result.summary = summary;
+  return result;
+}
+
+}  // namespace crvios::run

@@ -1,0 +1,139 @@
+#include "crvios/host/run/run_log.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "crvios/host/error.hpp"
+
+namespace crvios::run {
+
+namespace fs = std::filesystem;
+
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
+const std::vector<std::string>& frame_log_leading_columns() {
+  static const std::vector<std::string> columns = {
+      "t_ns",           "frame_index",      "outcome",          "reason",        "status",
+      "features_detected", "features_tracked", "features_stereo", "features_used", "window_states",
+      "iterations",     "frontend_ns",      "backend_ns",       "frame_cpu_ns",  "kappa_f",
+      "kappa_p"};
+  return columns;
+}
+
+const std::vector<std::string>& frame_log_trailing_columns() {
+  static const std::vector<std::string> columns = {"changes", "chi", "process_usage", "stress_active",
+                                                   "diagnostics"};
+  return columns;
+}
+
+LineFile::LineFile(const fs::path& path) : path_(path) {
+  file_ = std::fopen(path.c_str(), "w");
+  if (file_ == nullptr) throw InputError(path.string() + ": cannot create (" + std::strerror(errno) + ")");
+}
+
+LineFile::~LineFile() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+void LineFile::write_line(const std::string& line) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (std::fputs(line.c_str(), file_) < 0 || std::fputc('\n', file_) == EOF || std::fflush(file_) != 0)
+    throw std::runtime_error(path_.string() + ": write failed (" + std::strerror(errno) + ")");
+}
+
+RunLog::RunLog(const fs::path& dir)
+    : frames_(dir / "frames.csv"), trajectory_((dir / "trajectory.tum").string()), log_(dir / "log.txt") {}
+
+void RunLog::on_start(const std::vector<std::string>& logged_params) {
+  std::string header;
+  for (const auto& c : frame_log_leading_columns()) header += (header.empty() ? "" : ",") + c;
+  for (const auto& c : logged_params) header += "," + csv_field(c);
+  for (const auto& c : frame_log_trailing_columns()) header += "," + c;
+  frames_.write_line(header);
+  header_written_ = true;
+}
+
+namespace {
+std::string number(double x) {
+  std::ostringstream s;
+  s.precision(10);
+  s << x;
+  return s.str();
+}
+}  // namespace
+
+std::string RunLog::format_row(const FrameRecord& r) {
+  std::string row;
+  auto add = [&](const std::string& field) { row += (row.empty() ? "" : ",") + field; };
+  add(std::to_string(r.t_ns));
+  add(std::to_string(r.frame_index));
+  add(to_string(r.outcome));
+  add(csv_field(r.reason));
+  add(tracking_status_name(r.status));
+  if (r.has_stats) {
+    add(std::to_string(r.stats.features_detected));
+    add(std::to_string(r.stats.features_tracked));
+    add(std::to_string(r.stats.features_stereo_matched));
+    add(std::to_string(r.stats.features_used));
+    add(std::to_string(r.stats.window_states));
+    add(std::to_string(r.stats.iterations));
+    add(std::to_string(r.stats.frontend_ns));
+    add(std::to_string(r.stats.backend_ns));
+  } else {
+    for (int i = 0; i < 8; ++i) add("");
+  }
+  add(r.frame_cpu_ns >= 0 ? std::to_string(r.frame_cpu_ns) : std::string());
+  add(std::to_string(r.kappa_f));
+  add(std::to_string(r.kappa_p));
+  for (double v : r.param_values) add(number(v));
+  add(csv_field(r.changes));
+  add(r.has_resource ? number(r.resource.core_usage_percent) : std::string());
+  add(r.has_resource ? number(r.resource.process_usage_percent) : std::string());
+  add(r.stress_active ? "1" : "0");
+  add(csv_field(r.diagnostics));
+  return row;
+}
+
+void RunLog::on_frame(const FrameRecord& record) { frames_.write_line(format_row(record)); }
+
+void RunLog::on_pose(const crvios_state& state) {
+  const Eigen::Vector3d p(state.p_w_i[0], state.p_w_i[1], state.p_w_i[2]);
+  Eigen::Quaterniond q(state.q_w_i[3], state.q_w_i[0], state.q_w_i[1], state.q_w_i[2]);
+  if (!p.allFinite() || !q.coeffs().allFinite() || q.norm() < 1e-9) {
+    on_message("estimator state at t_ns=" + std::to_string(state.t_ns) +
+               " has a non-finite pose; not written to trajectory.tum");
+    return;
+  }
+  q.normalize();
+  trajectory_.write(state.t_ns, p, q);
+}
+
+void RunLog::on_message(const std::string& message) {
+  ++messages_;
+  log_.write_line(message);
+}
+
+void write_file_atomically(const fs::path& path, const std::string& content) {
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot create (" + std::strerror(errno) + ")");
+    out << content;
+    out.flush();
+    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+  }
+  fs::rename(tmp, path);
+}
+
+}  // namespace crvios::run

@@ -1,0 +1,16 @@
+# Code shared by the estimator plugins (msckf, vins, okvis): camera models,
+# feature front-end (camera/, frontend/), IMU propagation, geometry and
+# triangulation (imu/, geometry/, triangulation/). A static PIC library
+# linked into each plugin; hidden visibility so that nothing of it leaks out
+# of a plugin's .so besides crvios_entry.
+file(GLOB_RECURSE crvios_common_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(crvios_estimator_common STATIC ${crvios_common_sources})
+add_library(crvios::estimator_common ALIAS crvios_estimator_common)
+target_include_directories(crvios_estimator_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(crvios_estimator_common PUBLIC crvios::plugin_api Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres)
+set_target_properties(crvios_estimator_common PROPERTIES
+  POSITION_INDEPENDENT_CODE ON
+  C_VISIBILITY_PRESET hidden
+  CXX_VISIBILITY_PRESET hidden
+  VISIBILITY_INLINES_HIDDEN ON)
+crvios_warnings(crvios_estimator_common)

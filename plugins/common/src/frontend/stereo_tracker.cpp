@@ -1,0 +1,553 @@
+#include "crvios/common/frontend/stereo_tracker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/core/utility.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include "crvios/common/frontend/thread_cpu_time.hpp"
+#include "crvios/common/frontend/two_point_ransac.hpp"
+#include "feature_detection.hpp"
+
+namespace crvios::common {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+struct Track {
+  uint64_t id;
+  cv::Point2f p0, p1;      // processed-image pixels, left / right
+  Eigen::Vector2d n0, n1;  // normalized undistorted
+  bool stereo;
+  int length;
+};
+
+[[noreturn]] void bad(const std::string& what) { throw std::invalid_argument("stereo tracker: " + what); }
+
+void check_params(const TrackerParams& p) {
+  auto need = [](bool ok, const std::string& what) {
+    if (!ok) bad(what);
+  };
+  need(p.max_features >= 1, "max_features " + std::to_string(p.max_features) + " (expected >= 1)");
+  need(p.grid_rows >= 1 && p.grid_cols >= 1, "grid " + std::to_string(p.grid_rows) + "x" +
+                                                  std::to_string(p.grid_cols) + " (expected >= 1 each)");
+  need(p.min_per_cell >= 0, "min_per_cell must be >= 0");
+  need(p.fast_threshold >= 1 && p.fast_threshold <= 255, "fast_threshold must be in [1, 255]");
+  need(p.klt_window >= 3 && p.klt_window % 2 == 1, "klt_window " + std::to_string(p.klt_window) +
+                                                        " (expected odd and >= 3)");
+  need(p.pyramid_levels >= 0 && p.pyramid_levels <= 8, "pyramid_levels must be in [0, 8]");
+  need(p.klt_max_iterations >= 1, "klt_max_iterations must be >= 1");
+  need(std::isfinite(p.klt_epsilon) && p.klt_epsilon > 0, "klt_epsilon must be > 0");
+  need(std::isfinite(p.stereo_epipolar_threshold_px) && p.stereo_epipolar_threshold_px > 0,
+       "stereo_epipolar_threshold_px must be > 0");
+  need(std::isfinite(p.ransac_threshold_px) && p.ransac_threshold_px > 0, "ransac_threshold_px must be > 0");
+  need(p.ransac_confidence > 0 && p.ransac_confidence < 1, "ransac_confidence must be in (0, 1)");
+  need(p.ransac_max_iterations >= 1, "ransac_max_iterations must be >= 1");
+  need(std::isfinite(p.image_scale) && p.image_scale > 0 && p.image_scale <= 1.0,
+       "image_scale must be in (0, 1]");
+  need(p.min_feature_distance >= 0, "min_feature_distance must be >= 0");
+}
+
+void check_image(const cv::Mat& img, const CameraModel& cam, const char* name) {
+  if (img.empty()) bad(std::string(name) + " is empty");
+  if (img.type() != CV_8UC1) bad(std::string(name) + " is not 8-bit single channel (CV_8UC1)");
+  if (img.cols != cam.width() || img.rows != cam.height()) {
+    std::ostringstream s;
+    s << name << " is " << img.cols << "x" << img.rows << ", the camera is " << cam.width() << "x" << cam.height();
+    bad(s.str());
+  }
+}
+
+Eigen::Vector2d to_eigen(const cv::Point2f& p) { return {p.x, p.y}; }
+cv::Point2f to_cv(const Eigen::Vector2d& p) { return {static_cast<float>(p.x()), static_cast<float>(p.y())}; }
+
+}  // namespace
+
+struct StereoTracker::Impl {
+  TrackerParams params;
+  int pending_max_features;
+  CameraModel cam0_full;
+  std::optional<CameraModel> cam1_full;
+  CameraModel cam0;  // at the processing scale
+  std::optional<CameraModel> cam1;
+  Eigen::Matrix3d R_c1_c0;
+  Eigen::Matrix3d E_c1_c0;  // n1^T E n0 = 0 for a true stereo match
+  double stereo_threshold_n;
+  double ransac_threshold_n0, ransac_threshold_n1;
+
+  std::vector<Track> tracks;
+  std::vector<cv::Mat> pyr0, pyr1, prev_pyr0;
+  cv::Mat scaled0, scaled1, norm0, norm1;
+  bool have_prev = false;
+  uint64_t next_id = 0;
+  std::mt19937 rng{20180101u};
+  std::vector<FeatureObservation> out;
+  TrackerStats stats;
+
+  Impl(CameraModel c0, std::optional<CameraModel> c1, const Eigen::Isometry3d& T_c1_c0, TrackerParams p)
+      : params(p), pending_max_features(p.max_features), cam0_full(std::move(c0)), cam1_full(std::move(c1)),
+        cam0(cam0_full.scaled(p.image_scale)) {
+    if (cam1_full) cam1 = cam1_full->scaled(p.image_scale);
+    R_c1_c0 = T_c1_c0.linear();
+    const Eigen::Vector3d t = T_c1_c0.translation();
+    if (!R_c1_c0.allFinite() || !t.allFinite()) bad("T_c1_c0 is not finite");
+    if ((R_c1_c0 * R_c1_c0.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-6)
+      bad("T_c1_c0 rotation is not orthonormal");
+    if (cam1 && t.norm() < 1e-9) bad("T_c1_c0 has no baseline: stereo needs distinct camera centres");
+    Eigen::Matrix3d tx;
+    tx << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+    E_c1_c0 = tx * R_c1_c0;
+    const double f1 = cam1 ? cam1->focal() : cam0.focal();
+    stereo_threshold_n = params.stereo_epipolar_threshold_px * 2.0 / (cam0.focal() + f1);
+    ransac_threshold_n0 = params.ransac_threshold_px / cam0.focal();
+    ransac_threshold_n1 = params.ransac_threshold_px / f1;
+    if (params.opencv_threads > 0) cv::setNumThreads(params.opencv_threads);
+  }
+
+  cv::Size win() const { return {params.klt_window, params.klt_window}; }
+  cv::TermCriteria criteria() const {
+    return {cv::TermCriteria::COUNT | cv::TermCriteria::EPS, params.klt_max_iterations, params.klt_epsilon};
+  }
+
+  void klt(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to, const std::vector<cv::Point2f>& p,
+           std::vector<cv::Point2f>& q, std::vector<uint8_t>& ok) {
+    ok.assign(p.size(), 0);
+    if (p.empty()) return;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(from, to, p, q, ok, err, win(), params.pyramid_levels, criteria(),
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+  }
+
+  // Where a left point at infinity appears in the right image.
+  cv::Point2f rotation_guess(const Eigen::Vector2d& n0, const cv::Point2f& fallback) const {
+    const Eigen::Vector2d g = cam1->project(R_c1_c0 * Eigen::Vector3d(n0.x(), n0.y(), 1.0));
+    return cam1->in_image(g) ? to_cv(g) : fallback;
+  }
+
+  // Left -> right matching of points of the current left image. q1 holds an
+  // initial guess where has_guess is set (e.g. last frame's disparity); the
+  // rest are seeded with the extrinsic rotation (a point at infinity).
+  void stereo_match(const std::vector<cv::Point2f>& p0, const std::vector<Eigen::Vector2d>& n0,
+                    std::vector<cv::Point2f>& q1, const std::vector<uint8_t>& has_guess,
+                    std::vector<Eigen::Vector2d>& n1, std::vector<uint8_t>& ok) {
+    const size_t n = p0.size();
+    q1.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      if (i < has_guess.size() && has_guess[i]) continue;
+      q1[i] = rotation_guess(n0[i], p0[i]);
+    }
+    klt(pyr0, pyr1, p0, q1, ok);
+    int dbg_epi = 0;
+    if (getenv("H6DBG")) { int okc = 0; for (auto o : ok) okc += o; fprintf(stderr, "klt ok=%d\n", okc); }
+    n1.assign(n, Eigen::Vector2d(kNaN, kNaN));
+    for (size_t i = 0; i < n; ++i) {
+      if (!ok[i]) continue;
+      const Eigen::Vector2d uv1 = to_eigen(q1[i]);
+      if (!cam1->in_image(uv1)) {
+        ok[i] = 0;
+        continue;
+      }
+      n1[i] = cam1->pixel_to_normalized(uv1);
+      const Eigen::Vector3d l = E_c1_c0 * Eigen::Vector3d(n0[i].x(), n0[i].y(), 1.0);
+      const double d = std::abs(l.dot(Eigen::Vector3d(n1[i].x(), n1[i].y(), 1.0))) / std::hypot(l.x(), l.y());
+      if (!(d < stereo_threshold_n)) { ok[i] = 0; ++dbg_epi; if (getenv("H6DBG")) fprintf(stderr, "  fail p0 %.1f %.1f q1 %.1f %.1f d %.2f px\n", p0[i].x, p0[i].y, q1[i].x, q1[i].y, d * 458); }
+    }
+    if (getenv("H6DBG")) { int okc = 0; for (auto o : ok) okc += o; fprintf(stderr, "stereo n=%zu ok=%d epi_fail=%d\n", n, okc, dbg_epi); }
+  }
+
+  void build_pyramids(const cv::Mat& img0, const cv::Mat& img1) {
+    const cv::Mat* src0 = &img0;
+    const cv::Mat* src1 = &img1;
+    if (params.image_scale != 1.0) {
+      cv::resize(img0, scaled0, cv::Size(cam0.width(), cam0.height()), 0, 0, cv::INTER_AREA);
+      src0 = &scaled0;
+      if (cam1) {
+        cv::resize(img1, scaled1, cv::Size(cam1->width(), cam1->height()), 0, 0, cv::INTER_AREA);
+        src1 = &scaled1;
+      }
+    } else {
+      scaled0 = img0;
+      scaled1 = img1;
+    }
+    if (getenv("H6GAIN") && cam1) {
+      const int bs = atoi(getenv("H6GAIN"));
+      cv::Mat s0, s1, f1, gain, gain_full;
+      const cv::Size small(std::max(1, src0->cols / bs), std::max(1, src0->rows / bs));
+      cv::resize(*src0, s0, small, 0, 0, cv::INTER_AREA);
+      cv::resize(*src1, s1, small, 0, 0, cv::INTER_AREA);
+      s0.convertTo(s0, CV_32F);
+      s1.convertTo(s1, CV_32F);
+      cv::divide(s0, cv::max(s1, 1.0), gain);
+      cv::resize(gain, gain_full, src1->size(), 0, 0, cv::INTER_LINEAR);
+      src1->convertTo(f1, CV_32F);
+      cv::multiply(f1, gain_full, f1);
+      f1.convertTo(norm1, CV_8U);
+      src1 = &norm1;
+    }
+    if (getenv("H6CLAHE")) {
+      static cv::Ptr<cv::CLAHE> cl = cv::createCLAHE(atof(getenv("H6CLAHE")), cv::Size(8, 8));
+      cl->apply(*src0, norm0);
+      src0 = &norm0;
+      if (cam1) { cl->apply(*src1, norm1); src1 = &norm1; }
+      scaled0 = norm0;
+    }
+    if (getenv("H6NORM")) {
+      auto norm = [](const cv::Mat& in, cv::Mat& out) {
+        cv::Scalar m, sd;
+        cv::meanStdDev(in, m, sd);
+        const double a = 50.0 / std::max(1.0, sd[0]);
+        in.convertTo(out, CV_8U, a, 128.0 - a * m[0]);
+      };
+      norm(*src0, norm0);
+      src0 = &norm0;
+      if (cam1) { norm(*src1, norm1); src1 = &norm1; }
+      scaled0 = norm0;
+    }
+    // Derivatives only for images that are the "from" side of a KLT (the
+    // left image, now for stereo and next frame for temporal tracking); no
+    // reuse of the caller's buffer, which is only borrowed.
+    cv::buildOpticalFlowPyramid(*src0, pyr0, win(), params.pyramid_levels, true, cv::BORDER_REFLECT_101,
+                                cv::BORDER_CONSTANT, false);
+    if (cam1)
+      cv::buildOpticalFlowPyramid(*src1, pyr1, win(), params.pyramid_levels, false, cv::BORDER_REFLECT_101,
+                                  cv::BORDER_CONSTANT, false);
+  }
+
+  int track_temporal(const Eigen::Matrix3d& R_c0prev_c0cur) {
+    const size_t n = tracks.size();
+    std::vector<cv::Point2f> p_prev(n), p_cur(n);
+    const Eigen::Matrix3d R_cur_prev = R_c0prev_c0cur.transpose();
+    for (size_t i = 0; i < n; ++i) {
+      p_prev[i] = tracks[i].p0;
+      // Gyro prediction: the infinite homography K R^T K^-1 applied on
+      // undistorted points, re-distorted by project().
+      const Eigen::Vector3d f = R_cur_prev * Eigen::Vector3d(tracks[i].n0.x(), tracks[i].n0.y(), 1.0);
+      const Eigen::Vector2d g = cam0.project(f);
+      p_cur[i] = cam0.in_image(g) ? to_cv(g) : p_prev[i];
+    }
+    std::vector<uint8_t> ok;
+    klt(prev_pyr0, pyr0, p_prev, p_cur, ok);
+
+    std::vector<size_t> alive;
+    std::vector<Eigen::Vector2d> n0_cur;
+    alive.reserve(n);
+    for (size_t i = 0; i < n; ++i) {
+      if (!ok[i] || !cam0.in_image(to_eigen(p_cur[i]))) continue;
+      const Eigen::Vector2d nn = cam0.pixel_to_normalized(to_eigen(p_cur[i]));
+      if (!nn.allFinite()) continue;
+      alive.push_back(i);
+      n0_cur.push_back(nn);
+    }
+
+    // Stereo: every feature is matched afresh in this frame.
+    std::vector<cv::Point2f> q1;
+    std::vector<Eigen::Vector2d> n1_cur;
+    std::vector<uint8_t> stereo_ok(alive.size(), 0);
+    if (cam1) {
+      std::vector<cv::Point2f> p0(alive.size());
+      std::vector<uint8_t> has_guess(alive.size(), 0);
+      q1.resize(alive.size());
+      for (size_t k = 0; k < alive.size(); ++k) {
+        const Track& t = tracks[alive[k]];
+        p0[k] = p_cur[alive[k]];
+        if (t.stereo) {
+          // Last frame's disparity carried along: better than the rotation-
+          // only guess for near points.
+          q1[k] = t.p1 + (p0[k] - t.p0);
+          has_guess[k] = cam1->in_image(to_eigen(q1[k])) ? 1 : 0;
+        }
+      }
+      std::vector<Eigen::Vector2d> n0_alive = n0_cur;
+      stereo_match(p0, n0_alive, q1, has_guess, n1_cur, stereo_ok);
+    }
+
+    // Two-point RANSAC on the left temporal matches and, where a feature is
+    // stereo now and before, on the right ones.
+    std::vector<uint8_t> keep(alive.size(), 1);
+    if (cam1 && params.require_stereo)
+      for (size_t k = 0; k < alive.size(); ++k) keep[k] = stereo_ok[k];
+    int rejected = 0;
+    {
+      std::vector<Eigen::Vector2d> a, b;
+      std::vector<size_t> idx;
+      for (size_t k = 0; k < alive.size(); ++k)
+        if (keep[k]) {
+          a.push_back(tracks[alive[k]].n0);
+          b.push_back(n0_cur[k]);
+          idx.push_back(k);
+        }
+      TwoPointRansacOptions o{ransac_threshold_n0, params.ransac_confidence, params.ransac_max_iterations};
+      const TwoPointRansacResult r = two_point_ransac(a, b, R_c0prev_c0cur, o, rng);
+      for (size_t j = 0; j < idx.size(); ++j)
+        if (!r.inlier[j]) {
+          keep[idx[j]] = 0;
+          ++rejected;
+        }
+    }
+    if (cam1) {
+      const Eigen::Matrix3d R1 = R_c1_c0 * R_c0prev_c0cur * R_c1_c0.transpose();
+      std::vector<Eigen::Vector2d> a, b;
+      std::vector<size_t> idx;
+      for (size_t k = 0; k < alive.size(); ++k)
+        if (keep[k] && stereo_ok[k] && tracks[alive[k]].stereo) {
+          a.push_back(tracks[alive[k]].n1);
+          b.push_back(n1_cur[k]);
+          idx.push_back(k);
+        }
+      TwoPointRansacOptions o{ransac_threshold_n1, params.ransac_confidence, params.ransac_max_iterations};
+      const TwoPointRansacResult r = two_point_ransac(a, b, R1, o, rng);
+      for (size_t j = 0; j < idx.size(); ++j)
+        if (!r.inlier[j]) {
+          keep[idx[j]] = 0;
+          ++rejected;
+        }
+    }
+
+    std::vector<Track> next;
+    next.reserve(alive.size());
+    for (size_t k = 0; k < alive.size(); ++k) {
+      if (!keep[k]) continue;
+      Track t = tracks[alive[k]];
+      t.p0 = p_cur[alive[k]];
+      t.n0 = n0_cur[k];
+      // A mono feature is not matched again (its stereo history is broken).
+      t.stereo = cam1 && stereo_ok[k] && (t.stereo || params.require_stereo);
+      if (t.stereo) {
+        t.p1 = q1[k];
+        t.n1 = n1_cur[k];
+      } else {
+        t.p1 = cv::Point2f(NAN, NAN);
+        t.n1 = Eigen::Vector2d(kNaN, kNaN);
+      }
+      ++t.length;
+      next.push_back(t);
+    }
+    tracks.swap(next);
+    return rejected;
+  }
+
+  // Longest-lived first within each cell, then over the whole image, so that
+  // no cell exceeds its share and the total stays within max_features.
+  void prune() {
+    const GridShape g{cam0.width(), cam0.height(), params.grid_rows, params.grid_cols};
+    const int cells = g.rows * g.cols;
+    const int cap = (params.max_features + cells - 1) / cells;
+    std::vector<std::vector<size_t>> in_cell(static_cast<size_t>(cells));
+    for (size_t i = 0; i < tracks.size(); ++i) in_cell[static_cast<size_t>(g.cell_of(tracks[i].p0))].push_back(i);
+    auto longer = [&](size_t a, size_t b) {
+      if (tracks[a].length != tracks[b].length) return tracks[a].length > tracks[b].length;
+      return tracks[a].id < tracks[b].id;
+    };
+    for (auto& c : in_cell) {
+      std::sort(c.begin(), c.end(), longer);
+      if (static_cast<int>(c.size()) > cap) c.resize(static_cast<size_t>(cap));
+    }
+    size_t total = 0;
+    for (const auto& c : in_cell) total += c.size();
+    while (total > static_cast<size_t>(params.max_features)) {
+      auto fullest = std::max_element(in_cell.begin(), in_cell.end(),
+                                      [](const auto& a, const auto& b) { return a.size() < b.size(); });
+      fullest->pop_back();  // its shortest-lived
+      --total;
+    }
+    std::vector<uint8_t> keep(tracks.size(), 0);
+    for (const auto& c : in_cell)
+      for (size_t i : c) keep[i] = 1;
+    std::vector<Track> next;
+    next.reserve(total);
+    for (size_t i = 0; i < tracks.size(); ++i)
+      if (keep[i]) next.push_back(tracks[i]);
+    tracks.swap(next);
+  }
+
+  // Seeds for matching new left corners in the right image: the rotation-
+  // only guess shifted by the median offset (the disparity, mostly) that the
+  // stereo features of the same cell show from their own rotation-only
+  // guess, or of the whole image when the cell has too few. On repetitive
+  // texture (fabric, carpet) a seed off by the full disparity lets KLT lock
+  // onto the wrong period.
+  void disparity_prior(const GridShape& g, const std::vector<cv::Point2f>& cand,
+                       const std::vector<Eigen::Vector2d>& n0, std::vector<cv::Point2f>& q1,
+                       std::vector<uint8_t>& has_guess) const {
+    const size_t cells = static_cast<size_t>(g.rows * g.cols);
+    std::vector<std::vector<float>> ox(cells), oy(cells);
+    std::vector<float> all_x, all_y;
+    for (const Track& t : tracks) {
+      if (!t.stereo) continue;
+      const cv::Point2f o = t.p1 - rotation_guess(t.n0, t.p0);
+      const size_t c = static_cast<size_t>(g.cell_of(t.p0));
+      ox[c].push_back(o.x);
+      oy[c].push_back(o.y);
+      all_x.push_back(o.x);
+      all_y.push_back(o.y);
+    }
+    auto median = [](std::vector<float>& v) {
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    cv::Point2f global(0.f, 0.f);
+    if (all_x.size() >= 3) global = cv::Point2f(median(all_x), median(all_y));
+    std::vector<cv::Point2f> per_cell(cells, global);
+    for (size_t c = 0; c < cells; ++c)
+      if (ox[c].size() >= 3) per_cell[c] = cv::Point2f(median(ox[c]), median(oy[c]));
+    q1.resize(cand.size());
+    has_guess.assign(cand.size(), 1);
+    for (size_t i = 0; i < cand.size(); ++i) {
+      if (!n0[i].allFinite()) {
+        q1[i] = cand[i];
+        continue;
+      }
+      q1[i] = rotation_guess(n0[i], cand[i]) + per_cell[static_cast<size_t>(g.cell_of(cand[i]))];
+    }
+  }
+
+  int add_new_features() {
+    const GridShape g{cam0.width(), cam0.height(), params.grid_rows, params.grid_cols};
+    std::vector<cv::Point2f> existing;
+    existing.reserve(tracks.size());
+    for (const Track& t : tracks) existing.push_back(t.p0);
+    const int64_t tp = thread_cpu_ns();
+    DetectionParams dp{params.max_features, params.min_per_cell, params.fast_threshold, params.min_feature_distance};
+    const std::vector<cv::Point2f> cand = detect_in_grid(scaled0, g, existing, dp);
+    if (cand.empty()) return 0;
+
+    std::vector<Eigen::Vector2d> n0(cand.size());
+    std::vector<uint8_t> valid(cand.size(), 1);
+    for (size_t i = 0; i < cand.size(); ++i) {
+      n0[i] = cam0.pixel_to_normalized(to_eigen(cand[i]));
+      valid[i] = n0[i].allFinite() ? 1 : 0;
+    }
+    std::vector<cv::Point2f> q1;
+    std::vector<Eigen::Vector2d> n1;
+    std::vector<uint8_t> stereo_ok(cand.size(), 0);
+    const int64_t tq = thread_cpu_ns();
+    if (cam1) {
+      std::vector<uint8_t> has_guess;
+      disparity_prior(g, cand, n0, q1, has_guess);
+      stereo_match(cand, n0, q1, has_guess, n1, stereo_ok);
+    }
+    if (getenv("H6TIME")) fprintf(stderr, "Tdet fast %.2f stereo %.2f n %zu\n", (tq-tp)*1e-6, (thread_cpu_ns()-tq)*1e-6, cand.size());
+    int added = 0;
+    for (size_t i = 0; i < cand.size(); ++i) {
+      if (!valid[i]) continue;
+      if (cam1 && params.require_stereo && !stereo_ok[i]) continue;
+      Track t;
+      t.id = next_id++;
+      t.p0 = cand[i];
+      t.n0 = n0[i];
+      t.stereo = cam1 && stereo_ok[i];
+      t.p1 = t.stereo ? q1[i] : cv::Point2f(NAN, NAN);
+      t.n1 = t.stereo ? n1[i] : Eigen::Vector2d(kNaN, kNaN);
+      t.length = 1;
+      tracks.push_back(t);
+      ++added;
+    }
+    return added;
+  }
+
+  Eigen::Vector2d to_original(const cv::Point2f& p, const CameraModel& scaled, const CameraModel& full) const {
+    const double sx = static_cast<double>(scaled.width()) / full.width();
+    const double sy = static_cast<double>(scaled.height()) / full.height();
+    return {(p.x + 0.5) / sx - 0.5, (p.y + 0.5) / sy - 0.5};
+  }
+
+  void publish() {
+    out.clear();
+    out.reserve(tracks.size());
+    int stereo = 0;
+    for (const Track& t : tracks) {
+      FeatureObservation o;
+      o.id = t.id;
+      o.uv0 = to_original(t.p0, cam0, cam0_full);
+      o.n0 = t.n0;
+      o.stereo = t.stereo;
+      if (t.stereo) {
+        o.uv1 = to_original(t.p1, *cam1, *cam1_full);
+        o.n1 = t.n1;
+        ++stereo;
+      } else {
+        o.uv1 = Eigen::Vector2d(kNaN, kNaN);
+        o.n1 = Eigen::Vector2d(kNaN, kNaN);
+      }
+      o.track_length = t.length;
+      out.push_back(o);
+    }
+    stats.stereo_matched = stereo;
+    stats.features = static_cast<int>(out.size());
+  }
+};
+
+StereoTracker::StereoTracker(CameraModel cam0, std::optional<CameraModel> cam1, Eigen::Isometry3d T_c1_c0,
+                             TrackerParams params) {
+  check_params(params);
+  impl_ = std::make_unique<Impl>(std::move(cam0), std::move(cam1), T_c1_c0, params);
+}
+
+StereoTracker::~StereoTracker() = default;
+StereoTracker::StereoTracker(StereoTracker&&) noexcept = default;
+StereoTracker& StereoTracker::operator=(StereoTracker&&) noexcept = default;
+
+void StereoTracker::set_max_features(int n) { impl_->pending_max_features = std::max(1, n); }
+int StereoTracker::max_features() const { return impl_->pending_max_features; }
+const TrackerParams& StereoTracker::params() const { return impl_->params; }
+bool StereoTracker::is_stereo() const { return impl_->cam1.has_value(); }
+const std::vector<FeatureObservation>& StereoTracker::features() const { return impl_->out; }
+const TrackerStats& StereoTracker::stats() const { return impl_->stats; }
+
+void StereoTracker::reset() {
+  impl_->tracks.clear();
+  impl_->out.clear();
+  impl_->prev_pyr0.clear();
+  impl_->have_prev = false;
+}
+
+const std::vector<FeatureObservation>& StereoTracker::process(int64_t /*t_ns*/, const cv::Mat& img0,
+                                                              const cv::Mat& img1,
+                                                              const Eigen::Matrix3d& R_c0prev_c0cur) {
+  const int64_t t0 = thread_cpu_ns();
+  Impl& m = *impl_;
+  check_image(img0, m.cam0_full, "left image");
+  if (m.cam1) check_image(img1, *m.cam1_full, "right image");
+  if (!R_c0prev_c0cur.allFinite()) bad("R_c0prev_c0cur is not finite");
+  // Re-orthonormalize so that a slightly drifting integrated rotation cannot
+  // skew the prediction or the RANSAC model.
+  const Eigen::Matrix3d R = Eigen::Quaterniond(R_c0prev_c0cur).normalized().toRotationMatrix();
+
+  m.params.max_features = m.pending_max_features;
+  m.stats = TrackerStats{};
+  m.build_pyramids(img0, img1);
+  const int64_t ta = thread_cpu_ns();
+
+  if (m.have_prev && !m.tracks.empty()) {
+    m.stats.ransac_rejected = m.track_temporal(R);
+  } else {
+    m.tracks.clear();
+  }
+  const int64_t tb = thread_cpu_ns();
+  m.prune();
+  m.stats.tracked = static_cast<int>(m.tracks.size());
+  m.stats.detected = m.add_new_features();
+  m.publish();
+  const int64_t tc = thread_cpu_ns();
+  if (getenv("H6TIME")) fprintf(stderr, "T pyr %.2f track %.2f detect %.2f\n", (ta-t0)*1e-6, (tb-ta)*1e-6, (tc-tb)*1e-6);
+
+  std::swap(m.prev_pyr0, m.pyr0);
+  if (m.params.image_scale == 1.0) {
+    // They alias the caller's borrowed images.
+    m.scaled0.release();
+    m.scaled1.release();
+  }
+  m.have_prev = true;
+  m.stats.cpu_ns = thread_cpu_ns() - t0;
+  return m.out;
+}
+
+}  // namespace crvios::common

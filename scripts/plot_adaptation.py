@@ -1,0 +1,163 @@
+#!/usr/bin/python3
+"""Plots how CRVIOS adapted a run (the paper's Fig. 4-5): Phi, Lambda, core
+usage chi against chi_T, and dropped / lost frames over time, with the
+stress windows shaded red. Reads the run folder's frames.csv (columns:
+profiles/README.md); works for baseline runs too (no policy diagnostics).
+
+  scripts/plot_adaptation.py RUN_DIR [--out FILE.png] [--baseline RUN_DIR] [--title TEXT]
+"""
+import argparse
+import csv
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+PHI = "frontend.max_features"
+LAMBDA = "backend.max_iterations"
+
+
+def number(text):
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return None
+
+
+def diagnostics(text):
+    """'policy.key=value;...' -> {'policy.key': value}."""
+    out = {}
+    for item in (text or "").split(";"):
+        if "=" in item:
+            key, value = item.split("=", 1)
+            v = number(value)
+            if v is not None:
+                out[key.strip()] = v
+    return out
+
+
+def read_run(run_dir):
+    path = os.path.join(run_dir, "frames.csv")
+    if not os.path.isfile(path):
+        sys.exit(f"plot_adaptation: {path}: no such file (expected a crvios run folder)")
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        missing = {"t_ns", "outcome", "chi", "stress_active"} - set(reader.fieldnames or [])
+        if missing:
+            sys.exit(f"plot_adaptation: {path}: missing columns {sorted(missing)}")
+        rows = list(reader)
+    if not rows:
+        sys.exit(f"plot_adaptation: {path}: no frames")
+    t0 = int(rows[0]["t_ns"])
+    run = {"t": [], "outcome": [], "chi": [], "chi_T": [], "phi": [], "lambda": [], "stress": [],
+           "process": [], "has_phi": PHI in rows[0], "has_lambda": LAMBDA in rows[0]}
+    for r in rows:
+        run["t"].append((int(r["t_ns"]) - t0) * 1e-9)
+        run["outcome"].append(r["outcome"])
+        run["chi"].append(number(r["chi"]))
+        run["process"].append(number(r.get("process_usage")))
+        run["stress"].append(r["stress_active"] == "1")
+        run["phi"].append(number(r.get(PHI)))
+        run["lambda"].append(number(r.get(LAMBDA)))
+        d = diagnostics(r.get("diagnostics"))
+        run["chi_T"].append(d.get("delta_thresholds.chi_T"))
+    return run
+
+
+def stress_windows(run):
+    """[(start_s, end_s)] of consecutive frames with stress_active."""
+    windows, start = [], None
+    for t, s in zip(run["t"], run["stress"]):
+        if s and start is None:
+            start = t
+        if not s and start is not None:
+            windows.append((start, t))
+            start = None
+    if start is not None:
+        windows.append((start, run["t"][-1]))
+    return windows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run_dir")
+    ap.add_argument("--out", help="PNG to write (default RUN_DIR/adaptation.png)")
+    ap.add_argument("--baseline", help="a baseline run folder whose chi is drawn for comparison")
+    ap.add_argument("--title")
+    args = ap.parse_args()
+    run = read_run(args.run_dir)
+    base = read_run(args.baseline) if args.baseline else None
+    out = args.out or os.path.join(args.run_dir, "adaptation.png")
+
+    fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True,
+                             gridspec_kw={"height_ratios": [2, 1.3, 2, 1]})
+    windows = stress_windows(run)
+    for ax in axes:
+        for a, b in windows:
+            ax.axvspan(a, b, color="red", alpha=0.15, lw=0)
+        ax.grid(alpha=0.3)
+
+    ax = axes[0]
+    if run["has_phi"]:
+        ax.step(run["t"], run["phi"], where="post", color="tab:blue", label="Φ (max features)")
+    ax.set_ylabel("Φ")
+    ax.legend(loc="upper right", fontsize=8)
+
+    ax = axes[1]
+    if run["has_lambda"]:
+        ax.step(run["t"], run["lambda"], where="post", color="tab:green", label="Λ (max iterations)")
+    ax.set_ylabel("Λ")
+    ax.legend(loc="upper right", fontsize=8)
+
+    ax = axes[2]
+    ax.step(run["t"], [c if c is not None else float("nan") for c in run["chi"]], where="post",
+            color="black", label="χ (core usage)")
+    if any(c is not None for c in run["chi_T"]):
+        ax.step(run["t"], [c if c is not None else float("nan") for c in run["chi_T"]], where="post",
+                color="tab:orange", ls="--", label="χ_T")
+    if base is not None:
+        ax.step(base["t"], [c if c is not None else float("nan") for c in base["chi"]], where="post",
+                color="gray", alpha=0.7, label="χ baseline")
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("core usage %")
+    ax.legend(loc="upper right", fontsize=8)
+
+    ax = axes[3]
+    # Dropped / lost frames per second (bars) over the run.
+    span = int(run["t"][-1]) + 1
+    dropped = [0] * span
+    lost = [0] * span
+    for t, o in zip(run["t"], run["outcome"]):
+        if o == "dropped":
+            dropped[int(t)] += 1
+        elif o == "lost":
+            lost[int(t)] += 1
+    seconds = list(range(span))
+    ax.bar(seconds, dropped, width=1.0, align="edge", color="tab:purple", alpha=0.7, label="dropped by policy")
+    ax.bar(seconds, lost, width=1.0, align="edge", bottom=dropped, color="tab:red", alpha=0.8,
+           label="lost to lag")
+    if base is not None:
+        base_lost = [0] * (int(base["t"][-1]) + 1)
+        for t, o in zip(base["t"], base["outcome"]):
+            if o == "lost":
+                base_lost[int(t)] += 1
+        ax.step(range(len(base_lost)), base_lost, where="post", color="gray", label="lost to lag (baseline)")
+    ax.set_ylabel("frames / s")
+    ax.set_xlabel("time since the first frame (s)")
+    ax.legend(loc="upper right", fontsize=8)
+
+    n = len(run["outcome"])
+    n_drop = run["outcome"].count("dropped")
+    n_lost = run["outcome"].count("lost")
+    title = args.title or os.path.basename(os.path.normpath(args.run_dir))
+    fig.suptitle(f"{title}: {n} frames, {n_drop} dropped, {n_lost} lost; stress shaded red", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(out)
+
+
+if __name__ == "__main__":
+    main()

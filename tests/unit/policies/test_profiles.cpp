@@ -1,0 +1,59 @@
+// The CRVIOS profiles carry the paper's S-MSCKF table for region_init and
+// valid parameters for the two online policies.
+#include <doctest/doctest.h>
+
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "agility_dropper.hpp"
+#include "delta_thresholds.hpp"
+#include "harness.hpp"
+#include "region_init.hpp"
+
+namespace {
+
+nlohmann::json profile(const std::string& name) {
+  std::ifstream f(std::string(CRVIOS_POLICY_SOURCE_DIR) + "/../profiles/" + name);
+  REQUIRE(f.good());
+  return nlohmann::json::parse(f);
+}
+
+template <class P>
+std::unique_ptr<P> from_section(const nlohmann::json& section) {
+  const std::string config = section.contains("config") ? section["config"].dump() : "{}";
+  auto p = std::make_unique<P>(test::config(config.c_str()));
+  if (section.contains("params"))
+    for (auto it = section["params"].begin(); it != section["params"].end(); ++it)
+      REQUIRE_MESSAGE(p->set_param(it.key().c_str(), it.value().get<double>()) == CRVIOS_OK, it.key());
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in order; i3 initial values") {
+  for (const char* name : {"msckf-crvios.json", "msckf-crvios-i3.json", "msckf-crvios-rpi4.json",
+                           "msckf-crvios-stress.json"}) {
+    const auto j = profile(name);
+    REQUIRE(j["policies"].size() == 3);
+    CHECK(j["policies"][0]["plugin"] == "region_init");
+    CHECK(j["policies"][1]["plugin"] == "agility_dropper");
+    CHECK(j["policies"][2]["plugin"] == "delta_thresholds");
+    auto region = from_section<crvios::policies::RegionInit>(j["policies"][0]);
+    auto agility = from_section<crvios::policies::AgilityDropper>(j["policies"][1]);
+    auto delta = from_section<crvios::policies::DeltaThresholds>(j["policies"][2]);
+    test::Estimator e;  // 2 x 1.7 GHz
+    test::Decision a, b, c;
+    const crvios_policy_context ctx = e.context();
+    REQUIRE(region->on_start(ctx, a.d) == CRVIOS_OK);
+    REQUIRE(agility->on_start(ctx, b.d) == CRVIOS_OK);
+    REQUIRE(delta->on_start(ctx, c.d) == CRVIOS_OK);
+    double phi = 0, rows = 0;
+    CHECK(a.has_change("frontend.max_features", &phi));
+    CHECK(a.has_change("frontend.grid_rows", &rows));
+    CHECK(phi == 92);
+    CHECK(rows == 4);
+  }
+  for (const char* name : {"msckf-baseline-i3.json", "msckf-baseline-rpi4.json", "msckf-baseline-stress.json"})
+    CHECK(profile(name)["policies"].empty());
+}

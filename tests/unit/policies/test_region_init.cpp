@@ -1,0 +1,203 @@
+#include <doctest/doctest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+#include "harness.hpp"
+#include "region_init.hpp"
+
+using crvios::policies::classify_region;
+using crvios::policies::Region;
+using crvios::policies::RegionInit;
+
+namespace {
+
+/// {"tables": ...} of the paper's tables, as a profile carries them.
+std::string paper_config(const std::string& extra = "") {
+  std::ifstream f(CRVIOS_POLICY_SOURCE_DIR "/region_init/paper_tables.json");
+  REQUIRE(f.good());
+  nlohmann::json all = nlohmann::json::parse(f);
+  nlohmann::json c;
+  c["tables"] = all["tables"];
+  if (!extra.empty()) c["table"] = extra;
+  return c.dump();
+}
+
+struct Started {
+  test::Decision initial;
+  int32_t status = 0;
+  Region region = Region::R1;
+};
+
+Started start(const test::Estimator& e, const std::string& config_text) {
+  RegionInit p(test::config(config_text.c_str()));
+  Started s;
+  const crvios_policy_context ctx = e.context();
+  s.status = p.on_start(ctx, s.initial.d);
+  s.region = p.region();
+  return s;
+}
+
+double change(const Started& s, const char* id) {
+  double v = -1;
+  REQUIRE_MESSAGE(s.initial.has_change(id, &v), id);
+  return v;
+}
+
+test::Estimator board(uint32_t cores, double ghz) {
+  test::Estimator e;
+  e.cpu.cores = cores;
+  e.cpu.freq_max_ghz = ghz;
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("region classification: the paper's boards and the boundaries") {
+  CHECK(classify_region(4, 1.5) == Region::R2);  // Raspberry Pi 4B
+  CHECK(classify_region(2, 1.7) == Region::R2);  // Intel i3-4010U
+  CHECK(classify_region(8, 3.5) == Region::R3);  // desktop
+  CHECK(classify_region(1, 1.0) == Region::R1);
+  CHECK(classify_region(1, 2.5) == Region::R1);  // single core: R1 whatever its clock
+  CHECK(classify_region(4, 1.0) == Region::R1);  // slow multi-core: R1
+  CHECK(classify_region(2, 1.2) == Region::R2);
+  CHECK(classify_region(2, 2.1) == Region::R2);
+  CHECK(classify_region(2, 2.1001) == Region::R3);
+  CHECK(classify_region(2, 1.1999) == Region::R1);
+}
+
+TEST_CASE("region_init: S-MSCKF table on the i3-4010U (2 x 1.7 GHz, R2)") {
+  const Started s = start(board(2, 1.7), paper_config());
+  REQUIRE(s.status == CRVIOS_OK);
+  CHECK(s.region == Region::R2);
+  CHECK(change(s, "frontend.grid_rows") == 4);        // 1.2 + 0.0015*1700 = 3.75
+  CHECK(change(s, "frontend.grid_cols") == 5);        // 2.2 + 0.0015*1700 = 4.75
+  CHECK(change(s, "frontend.max_features") == 92);    // (0.0033*1700 - 1) = 4.61 per cell x 20 cells
+  CHECK(change(s, "backend.max_iterations") == 3);    // 0.0045*1700 - 4.3 = 3.35
+  CHECK(s.initial.d.change_count == 4);
+  CHECK(s.initial.diag("region") == 2);
+  CHECK(s.initial.diag("table.frontend.max_features") == doctest::Approx(92.2));
+  CHECK(s.initial.reason().find("R2 (2 cores, nu_max 1.7 GHz), table msckf") == 0);
+}
+
+TEST_CASE("region_init: S-MSCKF table on the Raspberry Pi 4B (4 x 1.5 GHz, R2)") {
+  const Started s = start(board(4, 1.5), paper_config());
+  REQUIRE(s.status == CRVIOS_OK);
+  CHECK(s.region == Region::R2);
+  CHECK(change(s, "frontend.grid_rows") == 3);      // 3.45
+  CHECK(change(s, "frontend.grid_cols") == 4);      // 4.45
+  CHECK(change(s, "frontend.max_features") == 47);  // 3.95 x 12 = 47.4
+  CHECK(change(s, "backend.max_iterations") == 2);  // 2.45
+}
+
+TEST_CASE("region_init: S-MSCKF table on a 3.5 GHz desktop (R3) and a 1 GHz single core (R1)") {
+  const Started r3 = start(board(8, 3.5), paper_config());
+  CHECK(r3.region == Region::R3);
+  CHECK(change(r3, "frontend.grid_rows") == 5);
+  CHECK(change(r3, "frontend.grid_cols") == 6);
+  CHECK(change(r3, "frontend.max_features") == 150);  // 5 per cell x 30
+  CHECK(change(r3, "backend.max_iterations") == 30);  // 0.018*3500 - 22 = 41, clamped to the declared max 30
+  CHECK(r3.initial.diag("table.backend.max_iterations") == doctest::Approx(41.0));
+
+  const Started r1 = start(board(1, 1.0), paper_config());
+  CHECK(r1.region == Region::R1);
+  CHECK(change(r1, "frontend.grid_rows") == 3);
+  CHECK(change(r1, "frontend.grid_cols") == 4);
+  CHECK(change(r1, "frontend.max_features") == 46);  // (0.004*1000 - 0.2) = 3.8 x 12 = 45.6
+  CHECK(change(r1, "backend.max_iterations") == 1);
+
+  // A single core at 2.5 GHz is R1; its polynomial is evaluated at 1.2 GHz.
+  const Started fast1 = start(board(1, 2.5), paper_config());
+  CHECK(fast1.region == Region::R1);
+  CHECK(change(fast1, "frontend.max_features") == 55);  // (0.004*1200 - 0.2) = 4.6 x 12 = 55.2
+}
+
+TEST_CASE("region_init: VINS-Mono and OKVIS tables, only declared parameters") {
+  test::Estimator vins = board(2, 1.7);
+  vins.id = "vins";
+  vins.params = {test::param("frontend.max_features", 20, 400, 150, true, true),
+                 test::param("backend.window_size", 4, 20, 10, true, false),
+                 test::param("backend.max_iterations", 1, 20, 8, true, false)};
+  vins.reset_values();
+  const Started v = start(vins, paper_config());
+  CHECK(change(v, "backend.window_size") == 8);      // 16.4 - 0.0153*1700 + 5.952e-6*1700^2 = 7.59
+  CHECK(change(v, "frontend.max_features") == 90);   // 0.1*1700 - 80
+  CHECK(change(v, "backend.max_iterations") == 4);
+  CHECK(v.initial.d.change_count == 3);
+
+  test::Estimator okvis = board(2, 1.7);
+  okvis.id = "okvis";
+  okvis.params = {test::param("frontend.max_features", 20, 800, 400, true, false),
+                  test::param("backend.keyframe_window", 2, 10, 5, true, false),
+                  test::param("backend.max_iterations", 1, 20, 10, true, false)};
+  okvis.reset_values();
+  const Started o = start(okvis, paper_config());
+  CHECK(change(o, "backend.keyframe_window") == 5);
+  CHECK(change(o, "frontend.max_features") == 109);  // 0.078*1700 - 23.33 = 109.27
+  CHECK(change(o, "backend.max_iterations") == 4);   // 4.35
+  CHECK_FALSE(o.initial.has_change("backend.imu_window"));  // not declared by this estimator
+  CHECK(o.initial.reason().find("not declared by the estimator: backend.imu_window") != std::string::npos);
+
+  // config.table chooses the table whatever the estimator's id.
+  test::Estimator other = board(8, 3.5);
+  other.id = "my_filter";
+  const Started chosen = start(other, paper_config("msckf"));
+  CHECK(chosen.status == CRVIOS_OK);
+  CHECK(change(chosen, "frontend.max_features") == 150);
+}
+
+TEST_CASE("region_init: configuration errors") {
+  test::Estimator unknown = board(2, 1.7);
+  unknown.id = "rovio";
+  CHECK(start(unknown, paper_config()).status == CRVIOS_ERR_BAD_CONFIG);
+
+  auto error_of = [](const char* json) -> std::string {
+    try {
+      RegionInit p(test::config(json));
+    } catch (const crvios::sdk::ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  CHECK(error_of("{}").empty());  // no tables: reports the region only
+  CHECK(error_of(R"({"tables": {}})").find("/tables: expected an object") != std::string::npos);
+  CHECK(error_of(R"({"tables": {"x": {"regions": {"R1": {}, "R2": {}}}}})") ==
+        "region_init config /tables/x/regions/R3: required (every CPU falls in one of R1, R2, R3)");
+  CHECK(error_of(R"({"tables": {"x": {"regions": {"R1": {"a": [1, "b"]}, "R2": {}, "R3": {}}}}})") ==
+        "region_init config /tables/x/regions/R1/a/1: expected a number, found \"b\"");
+  CHECK(error_of(R"({"tables": {"x": {"regions": {"R1": {"a": {"poly": [1], "per_cell": true}}, "R2": {}, "R3": {}}}}})")
+            .find("per_cell output needs frontend.grid_rows") != std::string::npos);
+  CHECK(error_of(R"({"tables": {"x": {"nu_unit": "kHz", "regions": {}}}})") ==
+        "region_init config /tables/x/nu_unit: expected \"MHz\" or \"GHz\", found \"kHz\"");
+  CHECK(error_of(R"({"tabels": {}})") == "region_init config /tabels: unknown key (expected table, tables)");
+  CHECK(error_of(R"({"table": "y", "tables": {"x": {"regions": {"R1": {}, "R2": {}, "R3": {}}}}})") ==
+        "region_init config /table: no table named \"y\" in /tables");
+}
+
+TEST_CASE("region_init: without tables it reports the region and sets nothing") {
+  const Started s = start(board(4, 1.5), "{}");
+  CHECK(s.status == CRVIOS_OK);
+  CHECK(s.region == Region::R2);
+  CHECK(s.initial.d.change_count == 0);
+  CHECK(s.initial.diag("region") == 2);
+  CHECK(s.initial.reason() == "R2 (4 cores, nu_max 1.5 GHz): no coefficient tables in the config, no parameter set");
+}
+
+TEST_CASE("region_init: deterministic and never drops") {
+  const Started a = start(board(2, 1.7), paper_config()), b = start(board(2, 1.7), paper_config());
+  REQUIRE(a.initial.d.change_count == b.initial.d.change_count);
+  for (uint32_t i = 0; i < a.initial.d.change_count; ++i) {
+    CHECK(std::string(a.initial.changes[i].id) == b.initial.changes[i].id);
+    CHECK(a.initial.changes[i].value == b.initial.changes[i].value);
+  }
+  RegionInit p(test::config(paper_config().c_str()));
+  test::Estimator e;
+  test::Decision init, d;
+  const crvios_policy_context ctx = e.context();
+  REQUIRE(p.on_start(ctx, init.d) == CRVIOS_OK);
+  test::Host host;
+  p.on_decide(host.context(e, 0), d.d);
+  CHECK(d.d.drop == 0);
+  CHECK(d.d.change_count == 0);
+}

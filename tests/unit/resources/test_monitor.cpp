@@ -1,0 +1,142 @@
+#include <doctest/doctest.h>
+
+#include <vector>
+
+#include "crvios/host/resources/monitor.hpp"
+
+using namespace crvios::resources;
+
+namespace {
+
+constexpr int64_t kT0 = 1403715273262142976LL;  // an EuRoC-like epoch time
+constexpr int64_t kFrameNs = 50000000;          // 20 Hz
+
+struct Sampled {
+  int frame;
+  crvios_resource_sample sample;
+};
+
+std::vector<Sampled> run(ResourceMonitor& m, int frames, int64_t cpu_ns_per_frame) {
+  std::vector<Sampled> out;
+  for (int k = 0; k < frames; ++k)
+    if (auto s = m.poll(kT0 + k * kFrameNs, cpu_ns_per_frame)) out.push_back({k, *s});
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("scripted monitor: samples every period of sequence time, chi from the table") {
+  ResourceSettings s;
+  s.mode = Mode::Scripted;
+  s.scripted.points = {{0.0, 30.0}, {2.0, 95.0}, {3.5, 40.0}};
+  auto m = ResourceMonitor::create(s);
+  const auto samples = run(*m, 100, 0);  // 5 s
+  REQUIRE(samples.size() == 5);
+  const double expected[] = {30, 30, 95, 95, 40};
+  for (size_t i = 0; i < samples.size(); ++i) {
+    CHECK(samples[i].frame == static_cast<int>(20 * i));
+    CHECK(samples[i].sample.t_ns == kT0 + static_cast<int64_t>(i) * 1000000000LL);
+    CHECK(samples[i].sample.core_usage_percent == expected[i]);
+    CHECK(samples[i].sample.core_index == UINT32_MAX);
+  }
+}
+
+TEST_CASE("scripted monitor: a gap in the data gives one sample, not a burst") {
+  ResourceSettings s;
+  s.mode = Mode::Scripted;
+  s.scripted.points = {{0.0, 10.0}};
+  s.sample_period_s = 0.5;
+  auto m = ResourceMonitor::create(s);
+  CHECK(m->poll(kT0, 0));
+  CHECK_FALSE(m->poll(kT0 + 400000000, 0));
+  CHECK(m->poll(kT0 + 3200000000LL, 0));  // 3.2 s: due, next at 3.5
+  CHECK_FALSE(m->poll(kT0 + 3400000000LL, 0));
+  CHECK(m->poll(kT0 + 3500000000LL, 0));
+}
+
+TEST_CASE("virtual monitor: scaled estimator CPU + external load + stress, clamped") {
+  ResourceSettings s;
+  s.mode = Mode::Virtual;
+  s.core = 0;
+  s.cpu.freq_max_ghz = 1.0;
+  s.reference_freq_ghz = 2.0;  // this machine counted twice as fast as the board
+  s.external_load.points = {{0.0, 10.0}, {3.0, 25.0}};
+  s.stress.enabled = true;
+  s.stress.start_s = 4.0;
+  s.stress.duration_s = 1.0;
+  s.stress.load_percent = 50;
+  s.stress.method = "threads";
+  auto m = ResourceMonitor::create(s);
+  CHECK(m->cpu_spec().freq_max_ghz == 1.0);
+  std::vector<double> chi, proc;
+  std::vector<bool> stress;
+  for (int k = 0; k < 120; ++k) {  // 6 s at 20 Hz, 10 ms per frame on this machine
+    auto sample = m->poll(kT0 + k * kFrameNs, 10000000);
+    if (sample) {
+      chi.push_back(sample->core_usage_percent);
+      proc.push_back(sample->process_usage_percent);
+      stress.push_back(m->stress_active());
+      CHECK(sample->core_index == 0);
+    }
+  }
+  REQUIRE(chi.size() == 6);
+  // 20 frames x 10 ms x scale 2 over 1 s = 40 %; the first sample covers no interval.
+  CHECK(chi[0] == doctest::Approx(10.0));
+  CHECK(chi[1] == doctest::Approx(50.0));
+  CHECK(chi[2] == doctest::Approx(50.0));
+  CHECK(chi[3] == doctest::Approx(65.0));
+  CHECK(chi[4] == doctest::Approx(100.0));  // 40 + 25 + 50, clamped
+  CHECK(chi[5] == doctest::Approx(65.0));
+  CHECK(proc[1] == doctest::Approx(40.0));
+  CHECK(stress == std::vector<bool>{false, false, false, false, true, false});
+  CHECK_FALSE(m->stress_active());
+}
+
+TEST_CASE("virtual monitor: deterministic for the same inputs") {
+  ResourceSettings s;
+  s.mode = Mode::Virtual;
+  s.cpu.freq_max_ghz = 1.5;
+  s.reference_freq_ghz = 2.1;
+  auto a = ResourceMonitor::create(s), b = ResourceMonitor::create(s);
+  for (int k = 0; k < 200; ++k) {
+    const int64_t cpu = 3000000 + (k * 7919 % 5000000);
+    auto sa = a->poll(kT0 + k * kFrameNs, cpu), sb = b->poll(kT0 + k * kFrameNs, cpu);
+    REQUIRE(sa.has_value() == sb.has_value());
+    if (sa) CHECK(sa->core_usage_percent == sb->core_usage_percent);
+  }
+}
+
+TEST_CASE("proc monitor: real usage in range; pinning") {
+  ResourceSettings s;
+  s.core = 0;
+  auto m = ResourceMonitor::create(s);
+  CHECK(m->pin_current_thread());
+  volatile double x = 0;
+  for (int i = 0; i < 2000000; ++i) x = x + 1e-9 * i;
+  auto first = m->poll(kT0, 0);
+  REQUIRE(first);
+  CHECK(first->core_usage_percent >= 0.0);
+  CHECK(first->core_usage_percent <= 100.0);
+  CHECK(first->process_usage_percent > 0.0);
+
+  ResourceSettings far;
+  far.core = 1000;
+  CHECK_FALSE(ResourceMonitor::create(far)->pin_current_thread());
+  ResourceSettings none;
+  CHECK(ResourceMonitor::create(none)->pin_current_thread());
+}
+
+TEST_CASE("stress threads load the machine during a window and stop after") {
+  ResourceSettings s;
+  s.mode = Mode::Scripted;
+  s.scripted.points = {{0.0, 0.0}};
+  s.stress.enabled = true;
+  s.stress.start_s = 0.0;
+  s.stress.duration_s = 1.0;
+  s.stress.load_percent = 50;
+  auto m = ResourceMonitor::create(s);
+  m->poll(kT0, 0);
+  CHECK(m->stress_active());
+  m->poll(kT0 + 1000000000LL, 0);
+  CHECK_FALSE(m->stress_active());
+}

@@ -1,0 +1,302 @@
+// The player: policy composition, the host's counters, never dropping while
+// initializing, parameter changes, resource samples, and real-time loss.
+#include <doctest/doctest.h>
+
+#include "crvios/host/error.hpp"
+#include "fakes.hpp"
+
+using crvios::run::FrameOutcome;
+using crvios::run::Player;
+using crvios::run::PlayerConfig;
+
+namespace {
+constexpr int64_t kPeriod = 50000000;  // 20 Hz
+
+size_t count(const std::vector<crvios::run::FrameRecord>& frames, FrameOutcome o) {
+  size_t n = 0;
+  for (const auto& f : frames) n += f.outcome == o ? 1 : 0;
+  return n;
+}
+}  // namespace
+
+TEST_CASE("offline without policies: every frame and IMU sample reaches the estimator in order") {
+  fakes::Instances inst(R"({"init_frames": 2})", {});
+  fakes::Recorder rec;
+  fakes::Monitor monitor;
+  Player player(inst.estimator, "fake", {}, &monitor, PlayerConfig{}, &rec);
+  fakes::Source source(20, kPeriod, 9);
+  const auto stats = player.run(source);
+  auto* est = fakes::Estimator::last();
+  CHECK(stats.frames_total == 20);
+  CHECK(stats.frames_processed == 20);
+  CHECK(stats.frames_dropped_policy == 0);
+  CHECK(stats.frames_lost_lag == 0);
+  CHECK(stats.imu_samples == 180);
+  CHECK(est->imu_times.size() == 180);
+  CHECK(est->frame_times.size() == 20);
+  CHECK(std::is_sorted(est->imu_times.begin(), est->imu_times.end()));
+  // Poses only once the state is valid (after the 2 initializing frames).
+  CHECK(rec.poses.size() == 18);
+  REQUIRE(rec.frames.size() == 20);
+  CHECK(rec.frames[0].status == CRVIOS_TRACKING_INITIALIZING);
+  CHECK(rec.frames[5].status == CRVIOS_TRACKING_OK);
+  CHECK(rec.frames[5].has_stats);
+  CHECK(rec.frames[5].stats.features_tracked == 80);
+  CHECK(rec.frames[5].frame_cpu_ns >= 0);
+  // Logged parameters: canonical ids first, then other online ones; the
+  // before-start "fake.fixed" is not logged per frame.
+  REQUIRE(rec.logged == std::vector<std::string>{"frontend.max_features", "backend.window_size", "fake.gain"});
+  CHECK(rec.frames[3].param_values == std::vector<double>{150, 10, 0.5});
+  CHECK(stats.first_t_ns == 1000000000LL);
+  CHECK(stats.pinned);
+  CHECK(monitor.pinned_thread != std::this_thread::get_id());
+}
+
+TEST_CASE("a frame is dropped if any policy drops it; counters kappa_f and kappa_p") {
+  fakes::Instances inst(R"({"init_frames": 0})",
+                        {R"({"drop": [5, 8], "reason": "A", "changes": {"6": {"frontend.max_features": 100}}})",
+                         R"({"drop": [8, 9], "reason": "B"})"});
+  fakes::Recorder rec;
+  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, &rec);
+  fakes::Source source(12, kPeriod, 2);
+  const auto stats = player.run(source);
+  CHECK(stats.frames_total == 12);
+  CHECK(stats.frames_dropped_policy == 3);
+  CHECK(stats.frames_processed == 9);
+  REQUIRE(rec.frames.size() == 12);
+  CHECK(rec.frames[5].outcome == FrameOutcome::Dropped);
+  CHECK(rec.frames[5].reason == "p0: A 5");
+  CHECK(rec.frames[8].reason == "p0: A 8");  // the first dropping policy names the drop
+  CHECK(rec.frames[9].reason == "p1: B 9");
+  CHECK(rec.frames[7].outcome == FrameOutcome::Processed);
+  CHECK(rec.frames[3].diagnostics == "p0.index=3;p1.index=3");
+
+  // kappa_f: processed frames since the last drop, as seen by decide.
+  const std::vector<uint32_t> kf = {0, 1, 2, 3, 4, 5, 0, 1, 2, 0, 0, 1};
+  // kappa_p: frames since the last applied change (applied at frame 6).
+  const std::vector<uint32_t> kp = {0, 1, 2, 3, 4, 5, 6, 0, 1, 2, 3, 4};
+  for (auto* policy : fakes::Policy::all()) {
+    REQUIRE(policy->contexts.size() == 12);
+    for (size_t k = 0; k < 12; ++k) {
+      CAPTURE(k);
+      CHECK(policy->contexts[k].frames_since_drop == kf[k]);
+      CHECK(policy->contexts[k].frames_since_param_change == kp[k]);
+      CHECK(policy->contexts[k].frame_index == k);
+    }
+    // Outcomes go to every policy, the same for all.
+    REQUIRE(policy->outcomes.size() == 12);
+    CHECK(policy->outcomes[5].processed == 0);
+    CHECK(policy->outcomes[8].processed == 0);
+    CHECK(policy->outcomes[9].processed == 0);
+    CHECK(policy->outcomes[4].processed == 1);
+    CHECK(policy->outcomes[6].changes_applied == 1);
+    CHECK(policy->outcomes[7].changes_applied == 0);
+    // The change is visible in the values of the next frame's context.
+    CHECK(policy->values_seen[6][0] == 150);
+    CHECK(policy->values_seen[7][0] == 100);
+  }
+  CHECK(rec.frames[6].changes == "frontend.max_features=100");
+  CHECK(rec.frames[6].param_values[0] == 100);
+  // The estimator sees the change at frame 6 itself (applied before add_frame).
+  auto* est = fakes::Estimator::last();
+  REQUIRE(est->features_seen.size() == 9);
+  CHECK(est->features_seen[4] == 150);  // frame 4
+  CHECK(est->features_seen[5] == 100);  // frame 6 (5 was dropped)
+  CHECK(player.final_params()[0].second == 100);
+}
+
+TEST_CASE("no frame is dropped while the estimator initializes") {
+  std::string all = "[";
+  for (int i = 0; i < 10; ++i) all += (i ? "," : "") + std::to_string(i);
+  all += "]";
+  fakes::Instances inst(R"({"init_frames": 3})", {R"({"drop": )" + all + "}"});
+  fakes::Recorder rec;
+  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, &rec);
+  fakes::Source source(10, kPeriod, 1);
+  const auto stats = player.run(source);
+  // Frames 0..2 processed while initializing (status from the previous
+  // frame: frames 0, 1, 2 and 3 see INITIALIZING), the rest dropped.
+  CHECK(stats.frames_processed == 4);
+  CHECK(stats.frames_dropped_policy == 6);
+  CHECK(stats.drops_refused_initializing == 4);
+  for (int k = 0; k < 4; ++k) {
+    CHECK(rec.frames[k].outcome == FrameOutcome::Processed);
+    CHECK(rec.frames[k].reason.find("drop refused while initializing") == 0);
+  }
+  CHECK(rec.frames[4].outcome == FrameOutcome::Dropped);
+  auto* policy = fakes::Policy::all().at(0);
+  CHECK(policy->contexts[0].estimator_status == CRVIOS_TRACKING_INITIALIZING);
+  CHECK(policy->contexts[4].estimator_status == CRVIOS_TRACKING_OK);
+}
+
+TEST_CASE("start: policies get the context and their initial changes apply before the estimator starts") {
+  fakes::Instances inst("{}", {R"({"initial": {"backend.window_size": 7, "frontend.max_features": 9999}})",
+                               R"({"initial": {"fake.fixed": 1}})"});
+  fakes::Recorder rec;
+  fakes::Monitor monitor;
+  PlayerConfig config;
+  config.frame_rate_hz = 20;
+  Player player(inst.estimator, "fake", inst.refs(), &monitor, config, &rec);
+  fakes::Source source(3, kPeriod, 1);
+  const auto stats = player.run(source);
+  auto* est = fakes::Estimator::last();
+  CHECK(est->window_at_start == 7);
+  CHECK(est->features_at_start == 150);  // 9999 is out of range: refused, logged, not fatal
+  CHECK(stats.param_changes_refused == 1);
+  REQUIRE_FALSE(rec.messages.empty());
+  CHECK(rec.messages[0].find("frontend.max_features=9999") != std::string::npos);
+  CHECK(rec.messages[0].find("out of range") != std::string::npos);
+  auto* p0 = fakes::Policy::all().at(0);
+  auto* p1 = fakes::Policy::all().at(1);
+  CHECK(p0->context.cpu.cores == 4);
+  CHECK(p0->context.cpu.freq_max_ghz == 1.5);
+  CHECK(p0->context.frame_rate_hz == 20);
+  CHECK(std::string(p0->context.estimator_id) == "fake");
+  CHECK(p0->start_ids == std::vector<std::string>{"frontend.max_features", "backend.window_size", "fake.gain",
+                                                  "fake.fixed"});
+  CHECK(p0->start_values == std::vector<double>{150, 10, 0.5, 0});
+  // The second policy sees the first one's applied change.
+  CHECK(p1->start_values == std::vector<double>{150, 7, 0.5, 0});
+  // Initial changes do not reset kappa_p; nothing else changed.
+  CHECK(p0->contexts[2].frames_since_param_change == 2);
+  CHECK(player.final_params()[3].second == 1);
+}
+
+TEST_CASE("changes refused during the run are logged, not fatal") {
+  fakes::Instances inst("{}", {R"({"changes": {"1": {"backend.window_size": 5}, "2": {"nope": 1},
+                                               "3": {"fake.gain": 2}, "4": {"fake.gain": 0.25}}})"});
+  fakes::Recorder rec;
+  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, &rec);
+  fakes::Source source(6, kPeriod, 1);
+  const auto stats = player.run(source);
+  CHECK(stats.frames_processed == 6);
+  CHECK(stats.param_changes_refused == 3);
+  CHECK(stats.param_changes_applied == 1);
+  REQUIRE(rec.messages.size() == 3);
+  CHECK(rec.messages[0].find("bad state") != std::string::npos);
+  CHECK(rec.messages[1].find("unknown id") != std::string::npos);
+  CHECK(rec.messages[2].find("out of range") != std::string::npos);
+  CHECK(rec.frames[4].changes == "fake.gain=0.25");
+  CHECK(rec.frames[1].changes.empty());
+  auto* policy = fakes::Policy::all().at(0);
+  CHECK(policy->contexts[4].frames_since_param_change == 4);  // refused changes do not count
+  CHECK(policy->contexts[5].frames_since_param_change == 0);
+}
+
+TEST_CASE("a change to the current value is not applied") {
+  fakes::Instances inst("{}", {R"({"changes": {"1": {"frontend.max_features": 150}}})"});
+  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, nullptr);
+  fakes::Source source(4, kPeriod, 1);
+  const auto stats = player.run(source);
+  CHECK(stats.param_changes_applied == 0);
+  CHECK(fakes::Policy::all().at(0)->contexts[3].frames_since_param_change == 3);
+}
+
+TEST_CASE("resource samples reach every policy; frame CPU time goes to poll and the next context") {
+  fakes::Instances inst(R"({"busy_us": 2000})", {R"({"drop": [4]})", "{}"});
+  fakes::Recorder rec;
+  fakes::Monitor monitor(5);
+  Player player(inst.estimator, "fake", inst.refs(), &monitor, PlayerConfig{}, &rec);
+  fakes::Source source(12, kPeriod, 1);
+  player.run(source);
+  REQUIRE(monitor.polls.size() == 12);
+  CHECK(monitor.polls[3].second >= 1000000);  // >= 1 ms of the 2 ms busy loop, thread CPU
+  CHECK(monitor.polls[4].second == 0);        // dropped
+  for (auto* policy : fakes::Policy::all()) {
+    REQUIRE(policy->resources.size() == 3);  // polls 1, 6, 11
+    CHECK(policy->resources[1].core_usage_percent == 6);
+    CHECK(policy->contexts[0].last_frame_cpu_ns == -1);
+    CHECK(policy->contexts[1].last_frame_cpu_ns == rec.frames[0].frame_cpu_ns);
+    CHECK(policy->contexts[5].last_frame_cpu_ns == rec.frames[3].frame_cpu_ns);  // 4 was dropped
+    CHECK(policy->imu_times.size() == 12);
+  }
+  CHECK(rec.frames[0].has_resource);
+  CHECK(rec.frames[7].resource.core_usage_percent == 6);
+  CHECK_FALSE(rec.frames[9].stress_active);
+  CHECK(rec.frames[11].stress_active);
+}
+
+TEST_CASE("an estimator error on a frame is a failed frame, not a crash") {
+  fakes::Instances inst("{}", {});
+  fakes::Recorder rec;
+  Player player(inst.estimator, "fake", {}, nullptr, PlayerConfig{}, &rec);
+  fakes::Source source(3, kPeriod, 1, /*width=*/16, /*height=*/4);  // disagrees with the calibration
+  const auto stats = player.run(source);
+  CHECK(stats.frames_failed == 3);
+  CHECK(stats.frames_processed == 0);
+  CHECK(rec.frames[0].outcome == FrameOutcome::Failed);
+  CHECK(rec.frames[0].reason.find("image size differs") != std::string::npos);
+}
+
+TEST_CASE("an estimator that refuses to start is a PluginError") {
+  fakes::Instances inst(R"({"fail_start": true})", {});
+  Player player(inst.estimator, "fake", {}, nullptr, PlayerConfig{}, nullptr);
+  fakes::Source source(3, kPeriod, 1);
+  CHECK_THROWS_AS(player.run(source), crvios::PluginError);
+}
+
+TEST_CASE("real time: a slow estimator loses frames to lag, never IMU samples") {
+  fakes::Instances inst(R"({"sleep_ms": 40})", {"{}"});
+  fakes::Recorder rec;
+  PlayerConfig config;
+  config.mode = crvios::profile::PlayerMode::Realtime;
+  config.rate = 1.0;
+  config.queue_size = 2;
+  Player player(inst.estimator, "fake", inst.refs(), nullptr, config, &rec);
+  fakes::Source source(40, 10000000, 4);  // 100 Hz frames, 400 Hz IMU, 0.4 s
+  const auto stats = player.run(source);
+  MESSAGE("real time, 40 ms/frame at 100 Hz: processed " << stats.frames_processed << ", lost "
+                                                          << stats.frames_lost_lag << ", wall " << stats.wall_seconds);
+  CHECK(stats.frames_total == 40);
+  CHECK(stats.frames_processed + stats.frames_lost_lag == 40);
+  CHECK(stats.frames_lost_lag >= 20);
+  CHECK(stats.frames_processed >= 3);
+  CHECK(count(rec.frames, FrameOutcome::Lost) == stats.frames_lost_lag);
+  CHECK(stats.imu_samples == 160);
+  CHECK(fakes::Estimator::last()->imu_times.size() == 160);
+  CHECK(fakes::Policy::all().at(0)->imu_times.size() == 160);
+  // Lost frames are not decided on; the frame index keeps counting them.
+  CHECK(fakes::Policy::all().at(0)->contexts.size() == stats.frames_processed);
+  CHECK(rec.frames.back().frame_index == 39);
+  CHECK(stats.wall_seconds >= 0.39);
+  for (const auto& f : rec.frames)
+    if (f.outcome == FrameOutcome::Lost) CHECK(f.reason.find("queue full") == 0);
+}
+
+TEST_CASE("real time: a fast estimator loses nothing, and the replay keeps the rate") {
+  fakes::Instances inst("{}", {});
+  PlayerConfig config;
+  config.mode = crvios::profile::PlayerMode::Realtime;
+  config.rate = 2.0;
+  Player player(inst.estimator, "fake", {}, nullptr, config, nullptr);
+  fakes::Source source(11, kPeriod, 3);  // 0.5 s of sensor time at 2x: 0.25 s
+  const auto stats = player.run(source);
+  CHECK(stats.frames_lost_lag == 0);
+  CHECK(stats.frames_processed == 11);
+  CHECK(stats.wall_seconds >= 0.24);
+  CHECK(stats.wall_seconds < 2.0);
+}
+
+TEST_CASE("offline: a slow estimator loses nothing") {
+  fakes::Instances inst(R"({"sleep_ms": 5})", {});
+  PlayerConfig config;
+  config.queue_size = 1;
+  Player player(inst.estimator, "fake", {}, nullptr, config, nullptr);
+  fakes::Source source(20, 1000000, 2);
+  const auto stats = player.run(source);
+  CHECK(stats.frames_processed == 20);
+  CHECK(stats.frames_lost_lag == 0);
+}
+
+TEST_CASE("an observer exception stops the run and is rethrown") {
+  struct Throwing : crvios::run::PlayerObserver {
+    void on_frame(const crvios::run::FrameRecord& r) override {
+      if (r.frame_index == 2) throw std::runtime_error("disk full");
+    }
+  } observer;
+  fakes::Instances inst("{}", {});
+  Player player(inst.estimator, "fake", {}, nullptr, PlayerConfig{}, &observer);
+  fakes::Source source(1000, kPeriod, 1);
+  CHECK_THROWS_WITH_AS(player.run(source), "disk full", std::runtime_error);
+  CHECK(fakes::Estimator::last()->frame_times.size() < 1000);
+}

@@ -44,9 +44,7 @@ Eigen::Vector3d parse_vector(const std::string& option, const std::string& text)
   return {v[0], v[1], v[2]};
 }
 
-}  // namespace
-
-CRVIOS_COMMAND(60, [](CLI::App& app) -> std::function<int()> {
+std::function<int()> add_sim_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("sim", "Render a synthetic EuRoC-format stereo-inertial sequence");
   struct Args {
     std::string out, trajectory, preset, calib, effects, bias_gyro, bias_accel;
@@ -61,7 +59,7 @@ CRVIOS_COMMAND(60, [](CLI::App& app) -> std::function<int()> {
                                "Ground-truth file to replay: EuRoC ASL csv (ns) or TUM (s)");
   auto* preset = cmd->add_option("--preset", args->preset, "Procedural motion: easy, medium or difficult (default medium)");
   traj->excludes(preset);
-  cmd->add_option("--duration", args->duration, "Seconds to simulate (default: whole file / 60 s of preset motion)");
+  cmd->add_option("--duration", args->duration, "Sequence length in s, the initial rest included (default: whole file / 60 s for a preset)");
   cmd->add_option("--seed", args->seed, "Seed of textures, objects, motion and noise (default 1)");
   cmd->add_option("--calib", args->calib, "Calibration folder with EuRoC sensor.yaml files (default: built-in EuRoC rig)");
   cmd->add_option("--effects", args->effects,
@@ -125,4 +123,8 @@ CRVIOS_COMMAND(60, [](CLI::App& app) -> std::function<int()> {
       std::fprintf(stderr, "crvios sim: wrote %zu IMU samples and ground truth to %s\n", r.imu_samples, o.out_dir.c_str());
     return 0;
   };
-});
+}
+
+}  // namespace
+
+CRVIOS_COMMAND(60, add_sim_command);

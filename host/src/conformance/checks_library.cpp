@@ -26,7 +26,12 @@ bool id_charset_ok(const std::string& id) {
 }  // namespace
 
 Verdict check_library_load(const PluginRef& ref, const Options&) {
-  auto lib = load_library(ref.path);
+  std::shared_ptr<plugin_host::PluginLibrary> lib;
+  try {
+    lib = load_library(ref.path);
+  } catch (const std::exception& e) {
+    return {Outcome::Fail, e.what(), nullptr};
+  }
   nlohmann::json plugins = nlohmann::json::array();
   for (const auto& d : lib->descriptors()) plugins.push_back({{"id", d.id}, {"kind", d.kind}});
   Verdict v{Outcome::Pass,

@@ -59,10 +59,10 @@ Verdict check_params_descriptors(const PluginRef& ref, const Options&) {
       f.fail(at + ": non-finite min/max/default");
       continue;
     }
-    if (p.min_value > p.max_value) f.fail(at + ": min " + std::to_string(p.min_value) + " > max " + std::to_string(p.max_value));
+    if (p.min_value > p.max_value) f.fail(at + ": min " + num(p.min_value) + " > max " + num(p.max_value));
     if (p.default_value < p.min_value || p.default_value > p.max_value)
-      f.fail(at + ": default " + std::to_string(p.default_value) + " outside [" + std::to_string(p.min_value) + ", " +
-             std::to_string(p.max_value) + "]");
+      f.fail(at + ": default " + num(p.default_value) + " outside [" + num(p.min_value) + ", " +
+             num(p.max_value) + "]");
     if (p.type == CRVIOS_PARAM_INTEGER &&
         (!is_integer(p.min_value) || !is_integer(p.max_value) || !is_integer(p.default_value)))
       f.fail(at + ": integer parameter with non-integer min/max/default");
@@ -96,7 +96,7 @@ Verdict check_params_defaults(const PluginRef& ref, const Options&) {
     const int32_t st = subject->get(p.id, &v);
     if (st != CRVIOS_OK) f.fail("get '" + pid(p) + "' returned " + status_name(st));
     else if (!(v == p.default_value))
-      f.fail("get '" + pid(p) + "' = " + std::to_string(v) + ", declared default " + std::to_string(p.default_value));
+      f.fail("get '" + pid(p) + "' = " + num(v) + ", declared default " + num(p.default_value));
   }
   if (infos.empty()) return {Outcome::Skip, "no parameters declared", nullptr};
   return f.verdict("all " + std::to_string(infos.size()) + " parameter(s) read back their default");
@@ -117,7 +117,7 @@ Verdict check_params_refusals(const PluginRef& ref, const Options&) {
     ++tried;
     f.expect_status("set " + what, st, want);
     if (known && (subject->get(id.c_str(), &after) != CRVIOS_OK || std::memcmp(&before, &after, sizeof before) != 0))
-      f.fail("set " + what + " changed the stored value to " + std::to_string(after));
+      f.fail("set " + what + " changed the stored value to " + num(after));
   };
   for (const crvios_param_info& p : infos) {
     const std::string id = pid(p);
@@ -174,7 +174,7 @@ Verdict check_params_before_start(const PluginRef& ref, const Options&) {
     } else {
       ++online;
       if (f.expect_status("set " + describe(pid(p), v) + " (online) after start", s, CRVIOS_OK) && after != v)
-        f.fail("online '" + pid(p) + "' reads " + std::to_string(after) + " after set to " + std::to_string(v));
+        f.fail("online '" + pid(p) + "' reads " + num(after) + " after set to " + num(v));
     }
   }
   if (infos.empty()) return {Outcome::Skip, "no parameters declared", nullptr};
@@ -206,7 +206,7 @@ Verdict check_params_online_streaming(const PluginRef& ref, const Options& optio
     double back = 0;
     if (f.expect_status("set " + describe(pid(p), v) + " while streaming", s, CRVIOS_OK) &&
         (subject->get(p.id, &back) != CRVIOS_OK || back != v))
-      f.fail("'" + pid(p) + "' reads " + std::to_string(back) + " after set to " + std::to_string(v));
+      f.fail("'" + pid(p) + "' reads " + num(back) + " after set to " + num(v));
   });
   return f.verdict(std::to_string(sets) + " random in-range sets of " + std::to_string(online.size()) +
                    " online parameter(s) accepted while data streamed (seed " + std::to_string(options.seed) + ")");

@@ -27,6 +27,9 @@ void write_all(int fd, const std::string& s) {
 
 [[noreturn]] void child_main(const std::function<Verdict()>& body, int fd) {
   ::dup2(STDERR_FILENO, STDOUT_FILENO);
+  // Handlers inherited from the parent (a test framework's, a sanitizer's)
+  // would turn a plugin's crash into something else: let it kill the child.
+  for (const int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT, SIGTRAP}) ::signal(sig, SIG_DFL);
   Verdict v;
   try {
     v = body();

@@ -122,6 +122,13 @@ FakeEstimator reduced_estimator() {
   return e;
 }
 
+std::string num(double v) {
+  std::ostringstream s;
+  s.precision(15);
+  s << v;
+  return s.str();
+}
+
 std::string describe(const std::string& id, double value) {
   std::ostringstream s;
   s.precision(17);

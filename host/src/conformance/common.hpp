@@ -57,6 +57,8 @@ struct FakeEstimator {
 FakeEstimator canonical_estimator();
 FakeEstimator reduced_estimator();
 
+/// A number as text, shortest form that reads back ("1000", "0.25").
+std::string num(double v);
 /// "frontend.max_features" etc. with a value, as text.
 std::string describe(const std::string& id, double value);
 

@@ -68,7 +68,7 @@ std::string to_text(const Report& report, bool color) {
     out << l.path << "\n";
     for (const CheckResult& r : l.results) {
       char left[160];
-      std::snprintf(left, sizeof left, "  %-34s %-20s %s ", r.id.c_str(), r.plugin.c_str(), r.mandatory ? "M" : "O");
+      std::snprintf(left, sizeof left, "  %-40s %-20s %s ", r.id.c_str(), r.plugin.c_str(), r.mandatory ? "M" : "O");
       out << left << paint(r.outcome);
       if (!r.message.empty()) out << "  " << r.message;
       out << "\n";

@@ -41,7 +41,7 @@ class PolicySubject : public Subject {
     return p_.start(c, initial);
   }
   void stream(const Options& options, Findings& f, const std::function<void(size_t)>& between) override {
-    drive_policy(p_, canonical_estimator(), options, f, false, between);
+    drive_policy(p_, canonical_estimator(), options, f, false, between, false);
   }
 
  private:
@@ -84,7 +84,7 @@ void check_state_after_frame(const plugin_host::EstimatorInstance& e, int64_t t_
     } else {
       const double n = std::sqrt(st.q_w_i[0] * st.q_w_i[0] + st.q_w_i[1] * st.q_w_i[1] + st.q_w_i[2] * st.q_w_i[2] +
                                  st.q_w_i[3] * st.q_w_i[3]);
-      if (std::abs(n - 1.0) >= 1e-6) f.fail(at + ": quaternion not unit (|q| = " + std::to_string(n) + ")");
+      if (std::abs(n - 1.0) >= 1e-6) f.fail(at + ": quaternion not unit (|q| = " + num(n) + ")");
     }
   } else {
     f.warn(at + ": get_state OK but CRVIOS_STATE_POSE_VALID not set");
@@ -148,8 +148,8 @@ bool acceptable(const FakeEstimator& est, const crvios_param_change& c, bool at_
   if (i < 0) return *why = "undeclared parameter '" + std::string(c.id) + "'", false;
   const crvios_param_info& p = est.params[static_cast<size_t>(i)];
   if (!std::isfinite(c.value) || c.value < p.min_value || c.value > p.max_value)
-    return *why = describe(c.id, c.value) + " outside [" + std::to_string(p.min_value) + ", " +
-                  std::to_string(p.max_value) + "]",
+    return *why = describe(c.id, c.value) + " outside [" + num(p.min_value) + ", " +
+                  num(p.max_value) + "]",
            false;
   if (p.type == CRVIOS_PARAM_INTEGER && std::floor(c.value) != c.value)
     return *why = describe(c.id, c.value) + " not an integer", false;
@@ -161,7 +161,7 @@ bool acceptable(const FakeEstimator& est, const crvios_param_change& c, bool at_
 }  // namespace
 
 DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, const Options& options, Findings& f,
-                         bool check_requests, const std::function<void(size_t)>& between) {
+                         bool check_requests, const std::function<void(size_t)>& between, bool do_start) {
   constexpr double kSeconds = 12.0;
   constexpr uint64_t kInitializingFrames = 10;
   DriveResult r;
@@ -180,7 +180,7 @@ DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, cons
     return applied;
   };
 
-  {
+  if (do_start) {
     const crvios_policy_context c = est.context();
     plugin_host::Decision initial;
     const int32_t st = p.start(c, initial);

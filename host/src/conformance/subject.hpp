@@ -45,12 +45,14 @@ void check_state_after_frame(const plugin_host::EstimatorInstance& e, int64_t t_
 /// Drives a policy through a synthetic sequence as the host does (see
 /// checks_policy.cpp). With `check_requests`, every requested parameter
 /// change is checked against `est`. `log` receives one line per decision,
-/// with doubles as bit patterns, for byte-for-byte comparison.
+/// with doubles as bit patterns, for byte-for-byte comparison. Without
+/// `do_start` the policy must already be started with est's context.
 struct DriveResult {
   std::vector<std::string> log;
   size_t frames = 0, dropped = 0, drops_while_initializing = 0, changes = 0;
 };
 DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, const Options& options, Findings& f,
-                         bool check_requests, const std::function<void(size_t)>& between = {});
+                         bool check_requests, const std::function<void(size_t)>& between = {},
+                         bool do_start = true);
 
 }  // namespace crvios::conformance

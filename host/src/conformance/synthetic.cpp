@@ -118,7 +118,14 @@ void SyntheticStream::render(double angle, uint32_t camera, std::vector<uint8_t>
 const crvios_frame& SyntheticStream::frame(size_t index) {
   const uint32_t cams = static_cast<uint32_t>(images_.size());
   for (uint32_t k = 0; k < cams; ++k) {
-    render(frame_yaw_[index], k, pixels_[k]);
+    // A far scene looks the same from both cameras of the rig; render once
+    // when the geometry allows.
+    const crvios_camera_calibration& ck = calibration_.cameras[k];
+    const crvios_camera_calibration& c0 = calibration_.cameras[0];
+    if (k > 0 && ck.width == c0.width && ck.height == c0.height)
+      pixels_[k] = pixels_[0];
+    else
+      render(frame_yaw_[index], k, pixels_[k]);
     crvios_image& im = images_[k];
     im = crvios_image{};
     im.struct_size = sizeof im;

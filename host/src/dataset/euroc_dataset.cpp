@@ -39,7 +39,44 @@ void require_file(const fs::path& p, const std::string& what) {
 
 std::string size_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
+void check_cameras(int cameras) {
+  if (cameras != 1 && cameras != 2)
+    throw InputError("dataset cameras must be 1 (mono) or 2 (stereo), got " + std::to_string(cameras));
+}
+
+// root may be the folder holding mav0/ or mav0 itself.
+fs::path resolve_mav0(const std::string& root) {
+  fs::path dir(root);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw InputError::at(root, 0, "missing folder (expected a EuRoC ASL dataset folder)");
+  if (fs::is_directory(dir / "mav0", ec)) return dir / "mav0";
+  if (dir.filename() == "mav0" || (dir.filename().empty() && dir.parent_path().filename() == "mav0")) return dir;
+  throw InputError::at((dir / "mav0").string(), 0,
+                       "missing folder (expected a EuRoC ASL dataset: <dir>/mav0/cam0, cam1, imu0)");
+}
+
+Calibration read_calibration_files(const fs::path& dir, int cameras) {
+  Calibration calibration;
+  for (int k = 0; k < cameras; ++k) {
+    const std::string name = "cam" + std::to_string(k);
+    const fs::path cam = dir / name;
+    require_dir(cam, "the " + name + " folder of a EuRoC ASL dataset: data.csv, data/*.png, sensor.yaml");
+    require_file(cam / "sensor.yaml", name + " calibration (T_BS, intrinsics, distortion)");
+    calibration.cameras.push_back(detail::read_camera_yaml((cam / "sensor.yaml").string(), name));
+  }
+  const fs::path imu = dir / "imu0";
+  require_dir(imu, "the imu0 folder of a EuRoC ASL dataset: data.csv, sensor.yaml");
+  require_file(imu / "sensor.yaml", "imu0 calibration (T_BS, rate, noise densities, random walks)");
+  calibration.imu = detail::read_imu_yaml((imu / "sensor.yaml").string());
+  return calibration;
+}
+
 }  // namespace
+
+Calibration read_euroc_calibration(const std::string& root, int cameras) {
+  check_cameras(cameras);
+  return read_calibration_files(resolve_mav0(root), cameras);
+}
 
 struct EurocDataset::Impl {
   std::string mav0;
@@ -61,19 +98,7 @@ struct EurocDataset::Impl {
   bool load(FrameEntry& entry, Frame& frame);
 };
 
-void EurocDataset::Impl::read_calibration(const fs::path& dir) {
-  for (int k = 0; k < options.cameras; ++k) {
-    const std::string name = "cam" + std::to_string(k);
-    const fs::path cam = dir / name;
-    require_dir(cam, "the " + name + " folder of a EuRoC ASL dataset: data.csv, data/*.png, sensor.yaml");
-    require_file(cam / "sensor.yaml", name + " calibration (T_BS, intrinsics, distortion)");
-    calibration.cameras.push_back(detail::read_camera_yaml((cam / "sensor.yaml").string(), name));
-  }
-  const fs::path imu = dir / "imu0";
-  require_dir(imu, "the imu0 folder of a EuRoC ASL dataset: data.csv, sensor.yaml");
-  require_file(imu / "sensor.yaml", "imu0 calibration (T_BS, rate, noise densities, random walks)");
-  calibration.imu = detail::read_imu_yaml((imu / "sensor.yaml").string());
-}
+void EurocDataset::Impl::read_calibration(const fs::path& dir) { calibration = read_calibration_files(dir, options.cameras); }
 
 void EurocDataset::Impl::build_frames(const fs::path& dir) {
   std::vector<std::vector<CameraEntry>> lists;
@@ -231,21 +256,12 @@ bool EurocDataset::Impl::load(FrameEntry& entry, Frame& frame) {
 }
 
 EurocDataset EurocDataset::open(const std::string& root, const OpenOptions& options) {
-  if (options.cameras != 1 && options.cameras != 2)
-    throw InputError("dataset cameras must be 1 (mono) or 2 (stereo), got " + std::to_string(options.cameras));
+  check_cameras(options.cameras);
   if (options.pair_tolerance_ns < 0)
     throw InputError("dataset pair tolerance must be >= 0 ns, got " + std::to_string(options.pair_tolerance_ns));
   if (std::isnan(options.imu_lead_s)) throw InputError("dataset IMU lead must be a number of seconds, got NaN");
-  fs::path dir(root);
+  const fs::path dir = resolve_mav0(root);
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw InputError::at(root, 0, "missing folder (expected a EuRoC ASL dataset folder)");
-  if (!fs::is_directory(dir / "mav0", ec)) {
-    if (dir.filename() != "mav0" && !(dir.filename().empty() && dir.parent_path().filename() == "mav0"))
-      throw InputError::at((dir / "mav0").string(), 0,
-                           "missing folder (expected a EuRoC ASL dataset: <dir>/mav0/cam0, cam1, imu0)");
-  } else {
-    dir /= "mav0";
-  }
 
   auto impl = std::make_unique<Impl>();
   impl->mav0 = dir.lexically_normal().string();

@@ -6,10 +6,12 @@
 
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 namespace crvios::dataset {
 
@@ -19,18 +21,29 @@ namespace {
 
 // The shortest text that reads back as the same double (e.g. "0.1", not
 // "0.10000000000000001"): exact round trip, and files a person can read.
+// A non-finite value would only be refused by the reader later, far from
+// the code that made it; refuse it here.
+struct NonFinite {};
+
 std::string shortest(double v) {
+  if (!std::isfinite(v)) throw NonFinite{};
   char buf[64];
   const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
-  if (ec != std::errc()) return "nan";  // unreachable for 64 bytes
-  return std::string(buf, end);
+  return std::string(buf, ec == std::errc() ? end : buf);
 }
 
 void append_number(std::string& row, double v) {
-  char buf[64];
-  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
   row += ',';
-  row.append(buf, ec == std::errc() ? end : buf);
+  row += shortest(v);
+}
+
+template <class F>
+void refusing_non_finite(const std::string& path, const std::string& what, F&& f) {
+  try {
+    f();
+  } catch (const NonFinite&) {
+    throw std::invalid_argument(path + ": refusing to write a non-finite value in " + what);
+  }
 }
 
 std::string number_list(const std::vector<double>& values) {
@@ -105,37 +118,41 @@ EurocLayout create_euroc_layout(const std::string& root, int cameras, bool groun
 
 void write_camera_yaml(const std::string& path, const CameraCalibration& cam, const std::string& comment) {
   std::ostringstream y;
-  y << "%YAML:1.0\n"
-    << "# General sensor definitions.\n"
-    << "sensor_type: camera\n"
-    << "comment: " << yaml_text(comment.empty() ? cam.name : comment) << "\n\n"
-    << "# Sensor extrinsics wrt. the body-frame.\n"
-    << transform_yaml(cam.T_b_c) << "\n"
-    << "# Camera specific definitions.\n"
-    << "rate_hz: " << shortest(cam.rate_hz) << "\n"
-    << "resolution: [" << cam.width << ", " << cam.height << "]\n"
-    << "camera_model: pinhole\n"
-    << "intrinsics: " << number_list({cam.fx, cam.fy, cam.cx, cam.cy}) << " #fu, fv, cu, cv\n"
-    << "distortion_model: " << distortion_name(cam.distortion) << "\n"
-    << "distortion_coefficients: " << number_list(cam.distortion_coefficients) << "\n";
+  refusing_non_finite(path, "the calibration of " + cam.name, [&] {
+    y << "%YAML:1.0\n"
+      << "# General sensor definitions.\n"
+      << "sensor_type: camera\n"
+      << "comment: " << yaml_text(comment.empty() ? cam.name : comment) << "\n\n"
+      << "# Sensor extrinsics wrt. the body-frame.\n"
+      << transform_yaml(cam.T_b_c) << "\n"
+      << "# Camera specific definitions.\n"
+      << "rate_hz: " << shortest(cam.rate_hz) << "\n"
+      << "resolution: [" << cam.width << ", " << cam.height << "]\n"
+      << "camera_model: pinhole\n"
+      << "intrinsics: " << number_list({cam.fx, cam.fy, cam.cx, cam.cy}) << " #fu, fv, cu, cv\n"
+      << "distortion_model: " << distortion_name(cam.distortion) << "\n"
+      << "distortion_coefficients: " << number_list(cam.distortion_coefficients) << "\n";
+  });
   write_text(path, y.str());
 }
 
 void write_imu_yaml(const std::string& path, const ImuCalibration& imu, const std::string& comment) {
   std::ostringstream y;
-  y << "%YAML:1.0\n"
-    << "sensor_type: imu\n"
-    << "comment: " << yaml_text(comment.empty() ? "imu0" : comment) << "\n\n"
-    << "# Sensor extrinsics wrt. the body-frame.\n"
-    << transform_yaml(imu.T_b_i) << "rate_hz: " << shortest(imu.rate_hz) << "\n\n"
-    << "# inertial sensor noise model parameters (static)\n"
-    << "gyroscope_noise_density: " << shortest(imu.gyro_noise_density) << "     # [ rad / s / sqrt(Hz) ]\n"
-    << "gyroscope_random_walk: " << shortest(imu.gyro_random_walk) << "       # [ rad / s^2 / sqrt(Hz) ]\n"
-    << "accelerometer_noise_density: " << shortest(imu.accel_noise_density) << "  # [ m / s^2 / sqrt(Hz) ]\n"
-    << "accelerometer_random_walk: " << shortest(imu.accel_random_walk) << "    # [ m / s^3 / sqrt(Hz) ]\n";
-  // Not a EuRoC key; written only when it carries information.
-  if (imu.gravity_magnitude != ImuCalibration{}.gravity_magnitude)
-    y << "gravity_magnitude: " << shortest(imu.gravity_magnitude) << "  # [ m / s^2 ]\n";
+  refusing_non_finite(path, "the IMU calibration", [&] {
+    y << "%YAML:1.0\n"
+      << "sensor_type: imu\n"
+      << "comment: " << yaml_text(comment.empty() ? "imu0" : comment) << "\n\n"
+      << "# Sensor extrinsics wrt. the body-frame.\n"
+      << transform_yaml(imu.T_b_i) << "rate_hz: " << shortest(imu.rate_hz) << "\n\n"
+      << "# inertial sensor noise model parameters (static)\n"
+      << "gyroscope_noise_density: " << shortest(imu.gyro_noise_density) << "     # [ rad / s / sqrt(Hz) ]\n"
+      << "gyroscope_random_walk: " << shortest(imu.gyro_random_walk) << "       # [ rad / s^2 / sqrt(Hz) ]\n"
+      << "accelerometer_noise_density: " << shortest(imu.accel_noise_density) << "  # [ m / s^2 / sqrt(Hz) ]\n"
+      << "accelerometer_random_walk: " << shortest(imu.accel_random_walk) << "    # [ m / s^3 / sqrt(Hz) ]\n";
+    // Not a EuRoC key; written only when it carries information.
+    if (imu.gravity_magnitude != ImuCalibration{}.gravity_magnitude)
+      y << "gravity_magnitude: " << shortest(imu.gravity_magnitude) << "  # [ m / s^2 ]\n";
+  });
   write_text(path, y.str());
 }
 
@@ -199,8 +216,7 @@ void CsvFile::close() {
 
 void CsvFile::line(const char* text) {
   if (!file_) throw InputError::at(path_, 0, "file is closed");
-  if (std::fputs(text, file_) < 0 || std::fputc('\n', file_) == EOF)
-    throw InputError::at(path_, 0, "write failed");
+  if (std::fputs(text, file_) < 0 || std::fputc('\n', file_) == EOF) throw InputError::at(path_, 0, "write failed");
 }
 
 CameraCsvWriter::CameraCsvWriter(const std::string& cam_dir)
@@ -232,32 +248,39 @@ void CameraCsvWriter::write_frame(int64_t t_ns, const cv::Mat& image) {
 }
 
 ImuCsvWriter::ImuCsvWriter(const std::string& imu_dir) : CsvFile((fs::path(imu_dir) / "data.csv").string()) {
-  line("#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
-       "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]");
+  line(
+      "#timestamp [ns],w_RS_S_x [rad s^-1],w_RS_S_y [rad s^-1],w_RS_S_z [rad s^-1],"
+      "a_RS_S_x [m s^-2],a_RS_S_y [m s^-2],a_RS_S_z [m s^-2]");
 }
 
 void ImuCsvWriter::add(const ImuSample& s) {
   std::string row = ns(s.t_ns);
-  for (int k = 0; k < 3; ++k) append_number(row, s.gyro_i[k]);
-  for (int k = 0; k < 3; ++k) append_number(row, s.accel_i[k]);
+  refusing_non_finite(path_, "IMU sample " + row, [&] {
+    for (int k = 0; k < 3; ++k) append_number(row, s.gyro_i[k]);
+    for (int k = 0; k < 3; ++k) append_number(row, s.accel_i[k]);
+  });
   line(row.c_str());
   ++rows_;
 }
 
 GroundTruthCsvWriter::GroundTruthCsvWriter(const std::string& gt_dir)
     : CsvFile((fs::path(gt_dir) / "data.csv").string()) {
-  line("#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
-       "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
-       "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]");
+  line(
+      "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], "
+      "v_RS_R_x [m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], "
+      "b_w_RS_S_z [rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]");
 }
 
 void GroundTruthCsvWriter::add(const GroundTruthSample& s) {
   const Eigen::Quaterniond& q = s.q_w_i;
   std::string row = ns(s.t_ns);
-  for (double v : {s.p_w_i.x(), s.p_w_i.y(), s.p_w_i.z(), q.w(), q.x(), q.y(), q.z(), s.v_w_i.x(), s.v_w_i.y(),
-                   s.v_w_i.z(), s.bias_gyro.x(), s.bias_gyro.y(), s.bias_gyro.z(), s.bias_accel.x(),
-                   s.bias_accel.y(), s.bias_accel.z()})
-    append_number(row, v);
+  const double values[16] = {
+      s.p_w_i.x(),     s.p_w_i.y(),      s.p_w_i.z(),      q.w(),           q.x(),           q.y(),
+      q.z(),           s.v_w_i.x(),      s.v_w_i.y(),      s.v_w_i.z(),     s.bias_gyro.x(), s.bias_gyro.y(),
+      s.bias_gyro.z(), s.bias_accel.x(), s.bias_accel.y(), s.bias_accel.z()};
+  refusing_non_finite(path_, "ground-truth sample " + row, [&] {
+    for (double v : values) append_number(row, v);
+  });
   line(row.c_str());
   ++rows_;
 }

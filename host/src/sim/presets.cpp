@@ -31,7 +31,7 @@ std::string to_string(Preset preset) {
 PresetTargets preset_targets(Preset preset) {
   switch (preset) {
     case Preset::Easy:
-      return {0.33, 0.25, 0.8, "V2_01_easy ground truth, measured (0.33 m/s, 0.25 rad/s mean)"};
+      return {0.33, 0.25, 0.3, "V2_01_easy ground truth, measured (0.33 m/s, 0.25 rad/s mean)"};
     case Preset::Medium:
       return {0.91, 0.56, 0.5, "V1_02_medium ground truth, measured (0.91 m/s, 0.56 rad/s mean)"};
     case Preset::Difficult:
@@ -151,8 +151,14 @@ double bisect(F measure, double target, double lo, double hi) {
 Trajectory make_preset_trajectory(Preset preset, double duration_s, double stationary_s,
                                   const Eigen::AlignedBox3d& flight_volume, const Eigen::Isometry3d& T_b_c0,
                                   uint64_t seed, MotionStats* stats) {
+  return make_procedural_trajectory(preset_targets(preset), duration_s, stationary_s, flight_volume, T_b_c0, seed,
+                                    stats);
+}
+
+Trajectory make_procedural_trajectory(const PresetTargets& target, double duration_s, double stationary_s,
+                                      const Eigen::AlignedBox3d& flight_volume, const Eigen::Isometry3d& T_b_c0,
+                                      uint64_t seed, MotionStats* stats) {
   if (!(duration_s > 0)) throw InputError("--duration must be > 0 s");
-  const PresetTargets target = preset_targets(preset);
   const double h = target.knot_spacing_s;
   const double total = stationary_s + duration_s;
   // Control points c_0..c_{rest-1} coincide: the curve is constant on the

@@ -20,7 +20,9 @@ CameraRays::CameraRays(const CameraCalibration& camera) : width(camera.width), h
     for (int c = 0; c <= width; ++c) row_below[static_cast<size_t>(c)] = model.unproject({c - 0.5, r + 0.5});
     for (int c = 0; c < width; ++c) {
       const size_t i = static_cast<size_t>(r) * static_cast<size_t>(width) + static_cast<size_t>(c);
-      ray[i] = model.unproject({static_cast<double>(c), static_cast<double>(r)}).cast<float>();
+      const Eigen::Vector3d bearing = model.unproject({static_cast<double>(c), static_cast<double>(r)});
+      ray[i] = bearing.cast<float>();
+      max_off_axis = std::max(max_off_axis, std::acos(std::clamp(bearing.z(), -1.0, 1.0)));
       // Solid angle of the pixel from its corner bearings -> mean side angle.
       const Eigen::Vector3d& a = row_above[static_cast<size_t>(c)];
       const Eigen::Vector3d& b = row_above[static_cast<size_t>(c) + 1];
@@ -37,13 +39,15 @@ void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isom
                    cv::Mat& accum, int row_begin, int row_end) {
   const Eigen::Matrix3f R = T_w_c.linear().cast<float>();
   const Eigen::Vector3f o = T_w_c.translation().cast<float>();
+  const std::vector<int> candidates =
+      scene.objects_in_cone(T_w_c.translation(), T_w_c.linear().col(2), rays.max_off_axis + 0.01);
   Hit hit;
   for (int r = row_begin; r < row_end; ++r) {
     float* out = accum.ptr<float>(r);
     const size_t base = static_cast<size_t>(r) * static_cast<size_t>(rays.width);
     for (int c = 0; c < rays.width; ++c) {
       const Eigen::Vector3f d = R * rays.ray[base + static_cast<size_t>(c)];
-      if (scene.intersect(o, d, hit)) out[c] += weight * scene.shade(hit, rays.angle[base + static_cast<size_t>(c)]);
+      if (scene.intersect(o, d, hit, candidates.data(), candidates.size())) out[c] += weight * scene.shade(hit, rays.angle[base + static_cast<size_t>(c)]);
     }
   }
 }

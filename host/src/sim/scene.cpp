@@ -25,6 +25,7 @@ Scene::Scene(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBo
   for (const auto& b : objects) {
     object_min_.push_back(b.min().cast<float>());
     object_max_.push_back(b.max().cast<float>());
+    all_objects_.push_back(static_cast<int>(all_objects_.size()));
   }
 }
 
@@ -76,7 +77,28 @@ bool Scene::paint_disc(const Eigen::Vector3d& p_w, double radius_m, float albedo
   return false;
 }
 
+std::vector<int> Scene::objects_in_cone(const Eigen::Vector3d& o, const Eigen::Vector3d& axis,
+                                        double half_angle) const {
+  std::vector<int> out;
+  for (size_t b = 0; b < objects_.size(); ++b) {
+    const Eigen::Vector3d c = objects_[b].center() - o;
+    const double r = 0.5 * objects_[b].sizes().norm(), dist = c.norm();
+    if (dist <= r) {
+      out.push_back(static_cast<int>(b));
+      continue;
+    }
+    const double angle = std::acos(std::clamp(c.dot(axis) / dist, -1.0, 1.0));
+    if (angle - std::asin(r / dist) < half_angle) out.push_back(static_cast<int>(b));
+  }
+  return out;
+}
+
 bool Scene::intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, Hit& hit) const {
+  return intersect(o, d, hit, all_objects_.data(), all_objects_.size());
+}
+
+bool Scene::intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, Hit& hit, const int* candidates,
+                      size_t count) const {
   float best = std::numeric_limits<float>::infinity();
   int face = -1;
   for (int a = 0; a < 3; ++a) {
@@ -97,7 +119,8 @@ bool Scene::intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, Hit& h
     }
   }
   if (face < 0 || best < 0) return false;
-  for (size_t b = 0; b < object_min_.size(); ++b) {
+  for (size_t j = 0; j < count; ++j) {
+    const auto b = static_cast<size_t>(candidates[j]);
     const Eigen::Vector3f& lo = object_min_[b];
     const Eigen::Vector3f& hi = object_max_[b];
     float t_near = -std::numeric_limits<float>::infinity(), t_far = best;
@@ -144,8 +167,8 @@ float Scene::shade(const Hit& hit, float pixel_angle) const {
   // (the major axis alone blurs oblique floors too much, the minor alone
   // lets them alias).
   const float along = hit.t * pixel_angle / static_cast<float>(texel_m_);
-  const float footprint = along / std::pow(hit.cos_incidence, 0.7f);
-  return faces_[static_cast<size_t>(hit.face)].texture.sample(hit.u, hit.v, footprint);
+  const float lod = fast_log2(along) - 0.7f * fast_log2(hit.cos_incidence);
+  return faces_[static_cast<size_t>(hit.face)].texture.sample(hit.u, hit.v, lod);
 }
 
 std::vector<Eigen::AlignedBox3d> place_objects(const Eigen::AlignedBox3d& room,

@@ -9,13 +9,10 @@
 
 namespace crvios::sim {
 
-MipTexture::MipTexture(cv::Mat level0) {
-  levels_.push_back(std::move(level0));
-  rebuild();
-}
+MipTexture::MipTexture(cv::Mat level0) : base_(std::move(level0)) { rebuild(); }
 
 void MipTexture::rebuild() {
-  levels_.resize(1);
+  levels_.assign(1, base_);
   while (levels_.back().cols > 2 && levels_.back().rows > 2) {
     const cv::Mat& prev = levels_.back();
     cv::Mat next;
@@ -39,8 +36,8 @@ float MipTexture::bilinear(size_t level, float u, float v) const {
   return (top + ay * (bottom - top)) * (1.0f / 255.0f);
 }
 
-float MipTexture::sample(float u, float v, float footprint) const {
-  const float lod = footprint > 1.0f ? std::log2(footprint) : 0.0f;
+float MipTexture::sample(float u, float v, float lod) const {
+  if (lod <= 0.0f) return bilinear(0, u, v);
   const float max_lod = static_cast<float>(levels_.size() - 1);
   if (lod >= max_lod) return bilinear(levels_.size() - 1, u, v);
   const auto l0 = static_cast<size_t>(lod);

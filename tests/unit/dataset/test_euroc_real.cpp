@@ -56,6 +56,11 @@ TEST_CASE("V1_01_micro: calibration equals the published EuRoC values") {
   check_same_transform(c.imu.T_b_i, Eigen::Isometry3d::Identity());
   CHECK(d.camera_rate_hz() == 20.0);
   CHECK_FALSE(d.groundtruth_path().has_value());
+  // The calibration-only reader gives the same.
+  const crvios::Calibration only = crvios::dataset::read_euroc_calibration(kMicro);
+  REQUIRE(only.cameras.size() == 2);
+  CHECK(only.cameras[1].cy == c.cameras[1].cy);
+  CHECK(only.cameras[1].T_b_c.matrix() == c.cameras[1].T_b_c.matrix());
 }
 
 TEST_CASE("V1_01_micro: stereo pairing, counted skips, IMU count") {

@@ -4,6 +4,8 @@
 #include "fixture.hpp"
 
 #include <filesystem>
+#include <limits>
+#include <opencv2/core/persistence.hpp>
 
 using crvios::dataset::EurocDataset;
 using crvios::dataset::Event;
@@ -128,8 +130,53 @@ TEST_CASE("writer errors name the path") {
   t::write_bytes(file, "x");
   // A folder cannot be made under a plain file.
   CHECK(t::input_error([&] { crvios::dataset::create_euroc_layout(file + "/seq"); }).find(file) != std::string::npos);
-  crvios::dataset::CameraCsvWriter w;
   CHECK(t::input_error([&] { crvios::dataset::ImuCsvWriter bad(file + "/imu0"); }).find("a_file/imu0") !=
         std::string::npos);
-  (void)w;
+}
+
+TEST_CASE("written sensor.yaml reads in OpenCV's FileStorage too") {
+  t::TestSet s = t::make_test_set("filestorage");
+  const crvios::Calibration cal = t::small_calibration();
+  cv::FileStorage fs_cam(s.layout.cam_dir(1) + "/sensor.yaml", cv::FileStorage::READ);
+  REQUIRE(fs_cam.isOpened());
+  std::vector<double> intrinsics, data;
+  fs_cam["intrinsics"] >> intrinsics;
+  fs_cam["T_BS"]["data"] >> data;
+  REQUIRE(intrinsics.size() == 4);
+  CHECK(intrinsics[2] == cal.cameras[1].cx);
+  REQUIRE(data.size() == 16);
+  CHECK(data[7] == cal.cameras[1].T_b_c.translation().y());
+  CHECK(static_cast<std::string>(fs_cam["distortion_model"]) == "radial-tangential");
+  cv::FileStorage fs_imu(s.layout.imu_dir() + "/sensor.yaml", cv::FileStorage::READ);
+  REQUIRE(fs_imu.isOpened());
+  CHECK(static_cast<double>(fs_imu["accelerometer_random_walk"]) == cal.imu.accel_random_walk);
+}
+
+TEST_CASE("writers refuse non-finite values") {
+  t::TestSet s = t::make_test_set("nonfinite");
+  crvios::dataset::ImuCsvWriter imu(s.layout.imu_dir());
+  crvios::dataset::ImuSample bad = t::test_imu(0);
+  bad.accel_i.y() = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(imu.add(bad), std::invalid_argument);
+  CHECK(imu.rows() == 0);
+  crvios::CameraCalibration cam = t::small_calibration().cameras[0];
+  cam.fx = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_AS(crvios::dataset::write_camera_yaml(s.layout.cam_dir(0) + "/sensor.yaml", cam), std::invalid_argument);
+}
+
+TEST_CASE("a calibration folder without data reads with read_euroc_calibration") {
+  const std::string root = std::string(CRVIOS_TEST_TMP_DIR) + "/dataset/calib_only";
+  fs::remove_all(root);
+  const auto layout = crvios::dataset::create_euroc_layout(root, 2, false);
+  crvios::Calibration cal = crvios::Calibration::euroc();
+  cal.cameras[0].distortion = crvios::Distortion::None;
+  cal.cameras[0].distortion_coefficients.clear();
+  crvios::dataset::write_calibration(layout, cal, false);
+  const crvios::Calibration back = crvios::dataset::read_euroc_calibration(layout.mav0);
+  REQUIRE(back.cameras.size() == 2);
+  CHECK(back.cameras[0].distortion == crvios::Distortion::None);
+  CHECK(back.cameras[0].distortion_coefficients.empty());
+  check_equal(back.cameras[1], cal.cameras[1]);
+  CHECK(crvios::dataset::read_euroc_calibration(root, 1).cameras.size() == 1);
+  CHECK(t::input_error([&] { EurocDataset::open(root); }).find("cam0/data.csv") != std::string::npos);
 }

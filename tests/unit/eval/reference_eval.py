@@ -116,16 +116,14 @@ def posyaw_scan(gt, es):
     ths = np.linspace(-np.pi, np.pi, 3601)
     best = min(ths, key=lambda th: cost(th)[0])
     step = ths[1] - ths[0]
-    for _ in range(60):  # golden-section refinement around the scan minimum
-        a, b = best - step, best + step
-        for _ in range(80):
-            m1, m2 = a + 0.382 * (b - a), a + 0.618 * (b - a)
-            if cost(m1)[0] < cost(m2)[0]:
-                b = m2
-            else:
-                a = m1
-        best = 0.5 * (a + b)
-        break
+    a, b = best - step, best + step
+    for _ in range(80):  # golden-section refinement around the scan minimum
+        m1, m2 = a + 0.382 * (b - a), a + 0.618 * (b - a)
+        if cost(m1)[0] < cost(m2)[0]:
+            b = m2
+        else:
+            a = m1
+    best = 0.5 * (a + b)
     R = cost(best)[1]
     return 1.0, R, gt.mean(0) - R @ es.mean(0)
 

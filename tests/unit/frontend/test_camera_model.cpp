@@ -38,22 +38,42 @@ std::vector<Eigen::Vector2d> image_grid(const CameraModel& cam) {
   return uv;
 }
 
-void check_round_trip(const CameraModel& cam) {
+// max_theta: pixels whose ray is further than this from the optical axis
+// have no point on z = 1 (a fisheye sees beyond 90 degrees): undistortion
+// must report them as not converged instead of returning a wrong point.
+void check_round_trip(const CameraModel& cam, double max_theta = M_PI / 2) {
   double worst_px = 0.0, worst_dist = 0.0;
-  int not_converged = 0;
+  int not_converged = 0, beyond = 0, checked = 0;
   for (const Eigen::Vector2d& uv : image_grid(cam)) {
     const Eigen::Vector2d xd((uv.x() - cam.cx()) / cam.fx(), (uv.y() - cam.cy()) / cam.fy());
+    if (max_theta < M_PI / 2) {
+      const std::vector<double>& k = cam.coefficients();
+      const double t = max_theta, t2 = t * t;
+      const double rd_max = t * (1 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
+      if (xd.norm() > rd_max) {
+        bool ok = true;
+        const Eigen::Vector2d xn = cam.undistort(xd, &ok);
+        CHECK_FALSE(ok);
+        CHECK_FALSE(xn.allFinite());
+        ++beyond;
+        continue;
+      }
+    }
+    ++checked;
     bool ok = false;
     const Eigen::Vector2d xn = cam.undistort(xd, &ok);
     not_converged += ok ? 0 : 1;
-    worst_dist = std::max(worst_dist, (cam.distort(xn) - xd).norm());
+    const double dist = (cam.distort(xn) - xd).norm();
+    worst_dist = std::isfinite(dist) ? std::max(worst_dist, dist) : INFINITY;
     const Eigen::Vector3d ray = cam.unproject(uv);
     CHECK(ray.z() == 1.0);
     // A point at some depth along the ray projects back onto the pixel.
-    const Eigen::Vector2d back = cam.project(2.7 * ray);
-    worst_px = std::max(worst_px, (back - uv).norm());
+    const double px = (cam.project(2.7 * ray) - uv).norm();
+    worst_px = std::isfinite(px) ? std::max(worst_px, px) : INFINITY;
   }
-  MESSAGE("round trip: worst reprojection ", worst_px, " px, worst distortion residual ", worst_dist);
+  MESSAGE("round trip over ", checked, " pixels (", beyond, " beyond 90 deg): worst reprojection ", worst_px,
+          " px, worst distortion residual ", worst_dist);
+  CHECK(checked > 1000);
   CHECK(not_converged == 0);
   CHECK(worst_dist < 1e-10);
   CHECK(worst_px < 1e-6);
@@ -101,7 +121,8 @@ TEST_CASE("radtan with k3: round trip") {
 }
 
 TEST_CASE("equidistant: unproject/project round trip over the whole fisheye image") {
-  check_round_trip(tumvi_fisheye());
+  // TUM-VI's lens sees ~195 degrees: the corners lie beyond 90 degrees.
+  check_round_trip(tumvi_fisheye(), 89.9 * M_PI / 180);
 }
 
 TEST_CASE("pinhole without distortion: round trip") {

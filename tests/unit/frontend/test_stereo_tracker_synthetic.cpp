@@ -260,6 +260,50 @@ TEST_CASE("gyro prediction lets KLT follow a fast rotation (mono)") {
   CHECK(carried_pred > carried_none + 0.3 * offered_pred);
 }
 
+TEST_CASE("exposure changes between frames and between the cameras") {
+  const Sequence seq;
+  // Every other frame 30 % darker; the right camera 15 % darker than the left.
+  auto gain = [](int k) { return k % 2 == 0 ? 1.0 : 0.7; };
+  auto run = [&](bool normalize, std::vector<double>& err, std::vector<double>& stereo_err, int& carried,
+                 int& offered) {
+    TrackerParams p;
+    p.normalize_brightness = normalize;
+    StereoTracker tracker(synthetic_pinhole(), synthetic_pinhole(), stereo_extrinsics(), p);
+    std::map<uint64_t, FeatureObservation> prev;
+    carried = offered = 0;
+    for (int k = 0; k < 10; ++k) {
+      cv::Mat l, r;
+      seq.left(k).convertTo(l, CV_8U, gain(k));
+      seq.right(k).convertTo(r, CV_8U, 0.85 * gain(k));
+      const auto& feats = tracker.process(k, l, r, Eigen::Matrix3d::Identity());
+      offered += static_cast<int>(prev.size());
+      for (const FeatureObservation& f : feats) {
+        if (f.stereo) stereo_err.push_back((f.uv1 - (f.uv0 - Eigen::Vector2d(kDisparity, 0))).norm());
+        auto it = prev.find(f.id);
+        if (it == prev.end()) continue;
+        ++carried;
+        err.push_back((f.uv0 - (it->second.uv0 + seq.step)).norm());
+      }
+      prev.clear();
+      for (const FeatureObservation& f : feats) prev[f.id] = f;
+    }
+  };
+  std::vector<double> err_on, err_off, st_on, st_off;
+  int carried_on = 0, offered_on = 0, carried_off = 0, offered_off = 0;
+  run(true, err_on, st_on, carried_on, offered_on);
+  run(false, err_off, st_off, carried_off, offered_off);
+  MESSAGE("alternating 30 % exposure: normalized: ", carried_on, "/", offered_on, " carried, error median ",
+          percentile(err_on, 0.5), " p95 ", percentile(err_on, 0.95), " px, stereo p95 ", percentile(st_on, 0.95),
+          "; not normalized: ", carried_off, "/", offered_off, ", error median ", percentile(err_off, 0.5), " p95 ",
+          percentile(err_off, 0.95), " px");
+  REQUIRE(offered_on > 1000);
+  CHECK(carried_on >= 0.95 * offered_on);
+  CHECK(percentile(err_on, 0.5) < 0.1);
+  CHECK(percentile(err_on, 0.95) < 0.3);
+  CHECK(percentile(st_on, 0.5) < 0.1);
+  CHECK(percentile(st_on, 0.95) < 0.3);
+}
+
 TEST_CASE("max_features changes online and the grid budget holds") {
   const Sequence seq;
   TrackerParams p;

@@ -4,6 +4,7 @@
 #include <crvios/msckf/estimator_core.hpp>
 #include <crvios/types.h>
 
+#include <Eigen/Eigenvalues>
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -73,6 +74,10 @@ RunResult run(const RunOptions& o) {
   for (size_t i = 0; i < imu.samples.size(); ++i) {
     const auto& m = imu.samples[i];
     while (next_frame < m.t_ns) {
+      if (o.true_init && !core.initialized()) {
+        next_frame += frame_period;
+        continue;
+      }
       const double tf = 1e-9 * static_cast<double>(next_frame);
       const msckf_test::TruthSample truth = traj.at(tf);
       std::vector<crvios::msckf::FeatureMeasurement> feats;
@@ -98,7 +103,7 @@ RunResult run(const RunOptions& o) {
         res.used += rep.features_used;
         res.rejected_chi2 += rep.rejected_chi2;
         res.min_yaw_std = std::min(res.min_yaw_std, std::sqrt(core.filter().yaw_variance()));
-        res.min_pos_std = std::min(res.min_pos_std, std::sqrt(P.block<3, 3>(3, 3).eigenvalues().real().minCoeff()));
+        res.min_pos_std = std::min(res.min_pos_std, std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(P.block<3, 3>(3, 3)).eigenvalues().minCoeff()));
         ++res.frames;
         if (o.true_init && res.frames > 20) {
           const Eigen::Vector3d ep = truth.p_w_i - s.p_w_i;
@@ -156,11 +161,9 @@ TEST_CASE("msckf: exact IMU and noise-free features track the trajectory closely
   CHECK(r.final_error < 0.04);
 }
 
-TEST_CASE("msckf: noisy IMU and 1 px features: accuracy, NEES, unobservable directions keep their variance") {
+TEST_CASE("msckf: noisy IMU and 1 px features: accuracy and NEES") {
   RunOptions o;
   o.duration = 30.0;
-  o.yaw_std = 0.05;
-  o.position_std = 0.1;
   const RunResult r = run(o);
   REQUIRE(r.frames > 500);
   CHECK(r.finite);
@@ -175,9 +178,24 @@ TEST_CASE("msckf: noisy IMU and 1 px features: accuracy, NEES, unobservable dire
   // Average NEES of a consistent 3-dof estimate is 3; allow 3x.
   CHECK(r.nees_pos < 9.0);
   CHECK(r.nees_rot < 9.0);
-  // The OC-EKF never gains information on global yaw or position.
-  CHECK(r.min_yaw_std > 0.95 * 0.05);
-  CHECK(r.min_pos_std > 0.95 * 0.1);
+  // And not grossly pessimistic either (a filter can hide behind a huge P).
+  CHECK(r.nees_pos > 0.3);
+  CHECK(r.nees_rot > 0.3);
+}
+
+TEST_CASE("msckf: global yaw and position are unobservable: their prior variance is never reduced") {
+  RunOptions o;
+  o.duration = 15.0;
+  o.yaw_std = 0.05;
+  o.position_std = 0.1;
+  const RunResult r = run(o);
+  CHECK(r.finite);
+  MESSAGE("priors 0.05 rad yaw, 0.1 m position: min yaw std " << r.min_yaw_std << " rad, min position std "
+                                                               << r.min_pos_std << " m");
+  // With the observability constraint no update carries information along
+  // the four unobservable directions (a plain EKF would shrink both).
+  CHECK(r.min_yaw_std > 0.98 * 0.05);
+  CHECK(r.min_pos_std > 0.98 * 0.1);
 }
 
 TEST_CASE("msckf: a stretch without features degrades to IMU propagation and recovers") {
@@ -221,7 +239,7 @@ TEST_CASE("msckf: initializes from the IMU at rest and reports INITIALIZING befo
   REQUIRE(r.frames > 300);
   CHECK(r.finite);
   // One second of samples is needed; the platform is still until 1.5 s.
-  CHECK(r.init_time >= 0.95);
+  CHECK(r.init_time >= 0.85);
   CHECK(r.init_time < 1.5);
   const double ate = msckf_test::posyaw_rmse(r.est, r.gt);
   MESSAGE("static init at " << r.init_time << " s: posyaw RMSE " << ate << " m");

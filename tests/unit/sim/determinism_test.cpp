@@ -26,7 +26,7 @@ SimOptions options(const std::string& out, uint64_t seed, int threads) {
   o.out_dir = out;
   o.preset = Preset::Difficult;
   o.duration_s = 0.3;
-  o.stationary_s = 0.5;
+  o.stationary_s = 0.1;
   o.seed = seed;
   o.threads = threads;
   o.effects.motion_blur = o.effects.exposure_changes = o.effects.sensor_noise = true;

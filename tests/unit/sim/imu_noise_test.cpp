@@ -75,7 +75,7 @@ TEST_CASE("Allan deviation of a stationary simulated IMU matches the EuRoC noise
     }
     const double N_true = sensor == 0 ? imu.gyro_noise_density : imu.accel_noise_density;
     const double K_true = sensor == 0 ? imu.gyro_random_walk : imu.accel_random_walk;
-    MESSAGE((sensor == 0 ? "gyro" : "accel") << ": white noise density " << N_mean << " (configured " << N_true
+    MESSAGE(std::string(sensor == 0 ? "gyro" : "accel") << ": white noise density " << N_mean << " (configured " << N_true
                                              << "), random walk " << K_mean << " (configured " << K_true << ")");
     CHECK(N_mean == doctest::Approx(N_true).epsilon(0.05));
     CHECK(K_mean == doctest::Approx(K_true).epsilon(0.25));

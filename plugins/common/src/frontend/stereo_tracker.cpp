@@ -14,6 +14,7 @@
 
 #include "crvios/common/frontend/thread_cpu_time.hpp"
 #include "crvios/common/frontend/two_point_ransac.hpp"
+#include "brightness_matching.hpp"
 #include "feature_detection.hpp"
 
 namespace crvios::common {
@@ -85,7 +86,10 @@ struct StereoTracker::Impl {
 
   std::vector<Track> tracks;
   std::vector<cv::Mat> pyr0, pyr1, prev_pyr0;
-  cv::Mat scaled0, scaled1, norm0, norm1;
+  cv::Mat scaled0, scaled1, matched1, normalized0;
+  cv::Mat left;  // the processed left image of this frame (may alias the caller's)
+  double brightness_target = 0.0;  // left-image mean held by normalize_brightness
+  BrightnessWork gain_work;
   bool have_prev = false;
   uint64_t next_id = 0;
   std::mt19937 rng{20180101u};
@@ -145,8 +149,6 @@ struct StereoTracker::Impl {
       q1[i] = rotation_guess(n0[i], p0[i]);
     }
     klt(pyr0, pyr1, p0, q1, ok);
-    int dbg_epi = 0;
-    if (getenv("H6DBG")) { int okc = 0; for (auto o : ok) okc += o; fprintf(stderr, "klt ok=%d\n", okc); }
     n1.assign(n, Eigen::Vector2d(kNaN, kNaN));
     for (size_t i = 0; i < n; ++i) {
       if (!ok[i]) continue;
@@ -158,9 +160,8 @@ struct StereoTracker::Impl {
       n1[i] = cam1->pixel_to_normalized(uv1);
       const Eigen::Vector3d l = E_c1_c0 * Eigen::Vector3d(n0[i].x(), n0[i].y(), 1.0);
       const double d = std::abs(l.dot(Eigen::Vector3d(n1[i].x(), n1[i].y(), 1.0))) / std::hypot(l.x(), l.y());
-      if (!(d < stereo_threshold_n)) { ok[i] = 0; ++dbg_epi; if (getenv("H6DBG")) fprintf(stderr, "  fail p0 %.1f %.1f q1 %.1f %.1f d %.2f px\n", p0[i].x, p0[i].y, q1[i].x, q1[i].y, d * 458); }
+      if (!(d < stereo_threshold_n)) ok[i] = 0;
     }
-    if (getenv("H6DBG")) { int okc = 0; for (auto o : ok) okc += o; fprintf(stderr, "stereo n=%zu ok=%d epi_fail=%d\n", n, okc, dbg_epi); }
   }
 
   void build_pyramids(const cv::Mat& img0, const cv::Mat& img1) {
@@ -173,44 +174,24 @@ struct StereoTracker::Impl {
         cv::resize(img1, scaled1, cv::Size(cam1->width(), cam1->height()), 0, 0, cv::INTER_AREA);
         src1 = &scaled1;
       }
-    } else {
-      scaled0 = img0;
-      scaled1 = img1;
     }
-    if (getenv("H6GAIN") && cam1) {
-      const int bs = atoi(getenv("H6GAIN"));
-      cv::Mat s0, s1, f1, gain, gain_full;
-      const cv::Size small(std::max(1, src0->cols / bs), std::max(1, src0->rows / bs));
-      cv::resize(*src0, s0, small, 0, 0, cv::INTER_AREA);
-      cv::resize(*src1, s1, small, 0, 0, cv::INTER_AREA);
-      s0.convertTo(s0, CV_32F);
-      s1.convertTo(s1, CV_32F);
-      cv::divide(s0, cv::max(s1, 1.0), gain);
-      cv::resize(gain, gain_full, src1->size(), 0, 0, cv::INTER_LINEAR);
-      src1->convertTo(f1, CV_32F);
-      cv::multiply(f1, gain_full, f1);
-      f1.convertTo(norm1, CV_8U);
-      src1 = &norm1;
+    if (params.normalize_brightness) {
+      // Hold the left image's mean at that of the first frame: an exposure
+      // change between frames then no longer breaks KLT's brightness
+      // constancy (the previous pyramid was built at the same mean).
+      const double mean = cv::mean(*src0)[0];
+      if (brightness_target <= 0.0) brightness_target = std::max(mean, 1.0);
+      const double gain = std::clamp(brightness_target / std::max(mean, 1.0), 0.4, 2.5);
+      if (std::abs(gain - 1.0) > 1e-3) {
+        src0->convertTo(normalized0, CV_8U, gain);
+        src0 = &normalized0;
+      }
     }
-    if (getenv("H6CLAHE")) {
-      static cv::Ptr<cv::CLAHE> cl = cv::createCLAHE(atof(getenv("H6CLAHE")), cv::Size(8, 8));
-      cl->apply(*src0, norm0);
-      src0 = &norm0;
-      if (cam1) { cl->apply(*src1, norm1); src1 = &norm1; }
-      scaled0 = norm0;
+    if (cam1 && params.stereo_brightness_matching) {
+      match_brightness(*src0, *src1, matched1, gain_work);
+      src1 = &matched1;
     }
-    if (getenv("H6NORM")) {
-      auto norm = [](const cv::Mat& in, cv::Mat& out) {
-        cv::Scalar m, sd;
-        cv::meanStdDev(in, m, sd);
-        const double a = 50.0 / std::max(1.0, sd[0]);
-        in.convertTo(out, CV_8U, a, 128.0 - a * m[0]);
-      };
-      norm(*src0, norm0);
-      src0 = &norm0;
-      if (cam1) { norm(*src1, norm1); src1 = &norm1; }
-      scaled0 = norm0;
-    }
+    left = *src0;  // FAST runs on what KLT sees
     // Derivatives only for images that are the "from" side of a KLT (the
     // left image, now for stereo and next frame for temporal tracking); no
     // reuse of the caller's buffer, which is only borrowed.
@@ -371,9 +352,9 @@ struct StereoTracker::Impl {
   // Seeds for matching new left corners in the right image: the rotation-
   // only guess shifted by the median offset (the disparity, mostly) that the
   // stereo features of the same cell show from their own rotation-only
-  // guess, or of the whole image when the cell has too few. On repetitive
-  // texture (fabric, carpet) a seed off by the full disparity lets KLT lock
-  // onto the wrong period.
+  // guess, or of the whole image when the cell has too few. A seed near the
+  // true disparity needs fewer KLT iterations and is less likely to lock onto
+  // another period of a repetitive texture than the point-at-infinity seed.
   void disparity_prior(const GridShape& g, const std::vector<cv::Point2f>& cand,
                        const std::vector<Eigen::Vector2d>& n0, std::vector<cv::Point2f>& q1,
                        std::vector<uint8_t>& has_guess) const {
@@ -414,9 +395,8 @@ struct StereoTracker::Impl {
     std::vector<cv::Point2f> existing;
     existing.reserve(tracks.size());
     for (const Track& t : tracks) existing.push_back(t.p0);
-    const int64_t tp = thread_cpu_ns();
     DetectionParams dp{params.max_features, params.min_per_cell, params.fast_threshold, params.min_feature_distance};
-    const std::vector<cv::Point2f> cand = detect_in_grid(scaled0, g, existing, dp);
+    const std::vector<cv::Point2f> cand = detect_in_grid(left, g, existing, dp);
     if (cand.empty()) return 0;
 
     std::vector<Eigen::Vector2d> n0(cand.size());
@@ -428,13 +408,11 @@ struct StereoTracker::Impl {
     std::vector<cv::Point2f> q1;
     std::vector<Eigen::Vector2d> n1;
     std::vector<uint8_t> stereo_ok(cand.size(), 0);
-    const int64_t tq = thread_cpu_ns();
     if (cam1) {
       std::vector<uint8_t> has_guess;
       disparity_prior(g, cand, n0, q1, has_guess);
       stereo_match(cand, n0, q1, has_guess, n1, stereo_ok);
     }
-    if (getenv("H6TIME")) fprintf(stderr, "Tdet fast %.2f stereo %.2f n %zu\n", (tq-tp)*1e-6, (thread_cpu_ns()-tq)*1e-6, cand.size());
     int added = 0;
     for (size_t i = 0; i < cand.size(); ++i) {
       if (!valid[i]) continue;
@@ -507,6 +485,7 @@ void StereoTracker::reset() {
   impl_->out.clear();
   impl_->prev_pyr0.clear();
   impl_->have_prev = false;
+  impl_->brightness_target = 0.0;
 }
 
 const std::vector<FeatureObservation>& StereoTracker::process(int64_t /*t_ns*/, const cv::Mat& img0,
@@ -524,27 +503,19 @@ const std::vector<FeatureObservation>& StereoTracker::process(int64_t /*t_ns*/, 
   m.params.max_features = m.pending_max_features;
   m.stats = TrackerStats{};
   m.build_pyramids(img0, img1);
-  const int64_t ta = thread_cpu_ns();
 
   if (m.have_prev && !m.tracks.empty()) {
     m.stats.ransac_rejected = m.track_temporal(R);
   } else {
     m.tracks.clear();
   }
-  const int64_t tb = thread_cpu_ns();
   m.prune();
   m.stats.tracked = static_cast<int>(m.tracks.size());
   m.stats.detected = m.add_new_features();
   m.publish();
-  const int64_t tc = thread_cpu_ns();
-  if (getenv("H6TIME")) fprintf(stderr, "T pyr %.2f track %.2f detect %.2f\n", (ta-t0)*1e-6, (tb-ta)*1e-6, (tc-tb)*1e-6);
 
   std::swap(m.prev_pyr0, m.pyr0);
-  if (m.params.image_scale == 1.0) {
-    // They alias the caller's borrowed images.
-    m.scaled0.release();
-    m.scaled1.release();
-  }
+  m.left.release();  // it may alias the caller's borrowed image
   m.have_prev = true;
   m.stats.cpu_ns = thread_cpu_ns() - t0;
   return m.out;

@@ -3,6 +3,14 @@
 // mav0/imu0/data.csv, the sensor.yaml calibration files and the optional
 // mav0/state_groundtruth_estimate0/data.csv.
 //
+// sensor.yaml keys read: cameras T_BS (4x4 row-major `data`), rate_hz,
+// resolution, camera_model (pinhole), intrinsics [fu, fv, cu, cv],
+// distortion_model (radial-tangential | radtan | equidistant | none),
+// distortion_coefficients; imu0 T_BS, rate_hz, gyroscope_/accelerometer_
+// noise_density and random_walk, optional gravity_magnitude. The OpenCV
+// "%YAML:1.0" first line is accepted; error lines are those of the file.
+// Rotations in T_BS are re-orthonormalized as Calibration::euroc() does.
+//
 // The reader keeps only the CSV indexes in memory; images are decoded from
 // disk when next() reaches their frame, so a sequence of any length streams
 // in constant memory.
@@ -76,6 +84,11 @@ struct SkipCounts {
   size_t unreadable_images = 0;  ///< PNG present but not decodable
   size_t missing_images = 0;     ///< PNG listed in data.csv but absent
 };
+
+/// Only the calibration of a EuRoC folder (root or mav0): the sensor.yaml
+/// files of cam0 (and cam1 when cameras == 2) and imu0; no data files are
+/// needed. Throws InputError.
+Calibration read_euroc_calibration(const std::string& root, int cameras = 2);
 
 class EurocDataset {
  public:

@@ -7,7 +7,8 @@
 // the code of a library stays mapped while any of its instances lives.
 // deinit runs and the file is unloaded when the last reference dies. The
 // same file opened twice yields the same PluginLibrary (init once per load,
-// as entry.h requires).
+// as entry.h requires). entry.h wants init/deinit on the main thread: drop
+// the last reference there (the registry normally holds one until exit).
 #pragma once
 
 #include <crvios/crvios.h>

@@ -39,6 +39,11 @@ struct PresetTargets {
 
 PresetTargets preset_targets(Preset preset);
 
+/// A procedural trajectory matched to explicit targets (what the presets use).
+Trajectory make_procedural_trajectory(const PresetTargets& targets, double duration_s, double stationary_s,
+                                      const Eigen::AlignedBox3d& flight_volume, const Eigen::Isometry3d& T_b_c0,
+                                      uint64_t seed, MotionStats* stats = nullptr);
+
 /// A trajectory of stationary_s + duration_s seconds inside flight_volume.
 /// T_b_c0 orients the camera (the rig looks roughly horizontally).
 /// stats, when given, receives the measured statistics of the result.

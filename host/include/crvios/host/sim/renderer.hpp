@@ -22,6 +22,7 @@ struct CameraRays {
   int width = 0, height = 0;
   std::vector<Eigen::Vector3f> ray;
   std::vector<float> angle;
+  double max_off_axis = 0;  ///< largest angle of any pixel's ray from the optical axis (rad)
 };
 
 /// Adds weight * albedo of rows [row_begin, row_end) seen from T_w_c into

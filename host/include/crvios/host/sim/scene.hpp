@@ -46,6 +46,12 @@ class Scene {
   /// Nearest surface hit by the ray o + t d (d unit, o inside the room and
   /// outside every object). False only when o is outside the room.
   bool intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, Hit& hit) const;
+  /// Same, testing only the listed objects (see objects_in_cone).
+  bool intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, Hit& hit, const int* candidates,
+                 size_t count) const;
+  /// Objects that may be seen from o within half_angle (rad) of the unit
+  /// axis: a conservative cull by bounding spheres, done once per frame.
+  std::vector<int> objects_in_cone(const Eigen::Vector3d& o, const Eigen::Vector3d& axis, double half_angle) const;
   /// Albedo at a hit for a pixel of angular size pixel_angle (rad).
   float shade(const Hit& hit, float pixel_angle) const;
 
@@ -61,6 +67,7 @@ class Scene {
   Eigen::AlignedBox3d room_;
   std::vector<Eigen::AlignedBox3d> objects_;
   std::vector<Eigen::Vector3f> object_min_, object_max_;
+  std::vector<int> all_objects_;
   Eigen::Vector3f room_min_, room_max_;
   double texel_m_ = 0.004;
   std::vector<Face> faces_;  ///< room: 0..5, object b: 6 + 6b .. ; face 2*axis + (max side)

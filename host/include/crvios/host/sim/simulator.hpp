@@ -30,7 +30,7 @@ struct SimOptions {
   std::string out_dir;
   std::string trajectory_path;  ///< real ground truth (ASL csv or TUM); empty: use preset
   Preset preset = Preset::Medium;
-  double duration_s = 0;  ///< <= 0: the whole file / 60 s of preset motion
+  double duration_s = 0;  ///< sequence length, rest included; <= 0: the whole file / 60 s
   uint64_t seed = 1;
   std::string calib_dir;  ///< a EuRoC folder (or its mav0) with sensor.yaml files; empty: built-in EuRoC rig
   ImageEffects effects;

@@ -10,6 +10,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 namespace crvios::sim {
@@ -21,18 +22,24 @@ class MipTexture {
   /// six levels halve exactly.
   explicit MipTexture(cv::Mat level0);
 
-  /// Rebuilds the pyramid after level 0 changed.
+  /// Rebuilds the pyramid after base() changed.
   void rebuild();
-  cv::Mat& base() { return levels_.front(); }
+  /// The 8-bit source of level 0 (paint on it, then rebuild()).
+  cv::Mat& base() { return base_; }
+  /// Level k (CV_8UC1; level 0 is base()). 8-bit rather than float: a float
+  /// pyramid measured no faster (the lookup is bound by cache misses) at 4x
+  /// the memory.
   const cv::Mat& level(size_t k) const { return levels_[k]; }
   size_t levels() const { return levels_.size(); }
 
   /// Albedo in [0, 1] at level-0 texel coordinates (u, v) (texel (i, j)
-  /// covers [i, i+1) x [j, j+1)), for a footprint of `footprint` texels.
-  float sample(float u, float v, float footprint) const;
+  /// covers [i, i+1) x [j, j+1)) at level of detail lod = log2(footprint in
+  /// level-0 texels); lod <= 0 is plain bilinear on level 0.
+  float sample(float u, float v, float lod) const;
 
  private:
   float bilinear(size_t level, float u, float v) const;
+  cv::Mat base_;
   std::vector<cv::Mat> levels_;
 };
 
@@ -40,6 +47,17 @@ class MipTexture {
 /// smooth multi-octave shading, random rectangles from ~1.5 cm to ~60 cm,
 /// checkerboard patches and discs, so that corners exist at every scale a
 /// camera 1-6 m away resolves. Deterministic in seed. Returns CV_8UC1.
+/// log2 to ~0.01 (enough for a level of detail) without a libm call.
+inline float fast_log2(float x) {
+  uint32_t bits = 0;
+  std::memcpy(&bits, &x, sizeof bits);
+  const float e = static_cast<float>(static_cast<int>((bits >> 23) & 255u) - 127);
+  bits = (bits & 0x007FFFFFu) | 0x3F800000u;  // mantissa in [1, 2)
+  float m = 0;
+  std::memcpy(&m, &bits, sizeof m);
+  return e + (-0.34484843f * m + 2.02466578f) * m - 1.67982697f;
+}
+
 cv::Mat paint_room_texture(int width, int height, double texel_m, uint64_t seed);
 
 /// Adds an anti-aliased disc (exact area coverage per texel by 4x4

@@ -43,7 +43,7 @@ struct TrackerParams {
   int grid_cols = 5;
   int min_per_cell = 3;      ///< a cell with fewer features after FAST at fast_threshold is
                              ///< re-detected at half the threshold (low texture, dim frames)
-  int fast_threshold = 15;   ///< FAST intensity threshold
+  int fast_threshold = 10;   ///< FAST intensity threshold (S-MSCKF default)
   int klt_window = 15;       ///< KLT window side, pixels of the processed image (odd)
   int pyramid_levels = 3;    ///< KLT max pyramid level (levels 0..pyramid_levels)
   int klt_max_iterations = 30;
@@ -60,6 +60,16 @@ struct TrackerParams {
   double image_scale = 1.0;       ///< r: images resized by this before processing, (0, 1]
   int min_feature_distance = 12;  ///< pixels of the processed image, between feature centres
   bool require_stereo = true;     ///< see the stereo policy above (ignored in mono mode)
+  /// Scale the right image by a smooth gain map so that its local mean
+  /// brightness matches the left image before left-right KLT (the EuRoC
+  /// cameras differ by 10-15 grey levels; without it about half of the
+  /// stereo matches on V1_01 are lost). Costs ~0.5 ms per frame.
+  bool stereo_brightness_matching = true;
+  /// Scale each left image so that its mean stays that of the first frame
+  /// (after construction or reset()), so that exposure changes between
+  /// frames do not break KLT's brightness constancy. Gain clamped to
+  /// [0.4, 2.5].
+  bool normalize_brightness = true;
   int opencv_threads = 1;         ///< cv::setNumThreads in the constructor; <= 0 leaves it alone
 };
 

@@ -131,6 +131,8 @@ def case_run_default(env):
              s["sequence_seconds"], s["wall_seconds"]))
     resolved = json.load(open(os.path.join(out, "profile.json")))
     check(resolved["name"] == "default" and resolved["player"]["mode"] == "offline", "resolved profile copied")
+    p = env.run("profile", "check", os.path.join(out, "profile.json"))
+    check(p.returncode == 0, "the resolved profile.json is itself a valid profile")
 
 
 def case_run_policy(env):

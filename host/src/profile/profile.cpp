@@ -169,7 +169,6 @@ json Profile::resolved() const {
   out["plugin_dirs"] = json::array();
   for (const auto& d : plugin_dirs) out["plugin_dirs"].push_back(d.string());
   out["output"] = {{"progress", output.progress}};
-  out["source_file"] = file.string();
   return out;
 }
 

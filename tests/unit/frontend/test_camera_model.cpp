@@ -48,9 +48,11 @@ void check_round_trip(const CameraModel& cam, double max_theta = M_PI / 2) {
     const Eigen::Vector2d xd((uv.x() - cam.cx()) / cam.fx(), (uv.y() - cam.cy()) / cam.fy());
     if (max_theta < M_PI / 2) {
       const std::vector<double>& k = cam.coefficients();
-      const double t = max_theta, t2 = t * t;
-      const double rd_max = t * (1 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
-      if (xd.norm() > rd_max) {
+      auto theta_d = [&](double t) {
+        const double t2 = t * t;
+        return t * (1 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3]))));
+      };
+      if (xd.norm() > theta_d(M_PI / 2)) {
         bool ok = true;
         const Eigen::Vector2d xn = cam.undistort(xd, &ok);
         CHECK_FALSE(ok);
@@ -58,6 +60,7 @@ void check_round_trip(const CameraModel& cam, double max_theta = M_PI / 2) {
         ++beyond;
         continue;
       }
+      if (xd.norm() > theta_d(max_theta)) continue;  // too close to 90 degrees for z = 1
     }
     ++checked;
     bool ok = false;

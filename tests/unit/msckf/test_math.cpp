@@ -151,7 +151,7 @@ TEST_CASE("triangulation: exact data is recovered, noisy data converges, bad geo
   double worst = 0;
   for (int trial = 0; trial < 50; ++trial) {
     const TriangulationResult r = triangulate_inverse_depth(observe(p, 1.0 / 460.0, rng, 5));
-    INFO("status: " << to_string(r.status) << " rms " << r.rms_error * 460.0 << " px, iterations " << r.iterations);
+    INFO("status: " << static_cast<int>(r.status) << " rms " << r.rms_error * 460.0 << " px, iterations " << r.iterations);
     REQUIRE(r.ok());
     worst = std::max(worst, (r.p_a - p).norm());
     CHECK(r.iterations <= 10);

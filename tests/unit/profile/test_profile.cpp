@@ -97,6 +97,11 @@ TEST_CASE("a full profile is read completely") {
   CHECK(resolved["player"]["mode"] == "realtime");
   CHECK(resolved["policies"].size() == 2);
   CHECK(resolved["estimator"]["config"]["nested"]["a"][1] == 2);
+  // The resolved form is itself a valid profile that reads back the same.
+  Profile again;
+  const auto again_issues = check_profile_text(resolved.dump(), "resolved.json", "/elsewhere", again);
+  REQUIRE_MESSAGE(again_issues.empty(), all(again_issues));
+  CHECK(again.resolved() == resolved);
 }
 
 TEST_CASE("a misspelled key is refused with its path and a hint") {

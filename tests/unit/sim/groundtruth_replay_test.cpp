@@ -131,7 +131,8 @@ TEST_CASE("real EuRoC ground truth starts at rest") {
     const GroundTruthInput input = read_ground_truth_input(path);
     const Trajectory traj = fit_ground_truth(input);
     const MotionStats s = measure_motion(traj, traj.t_begin(), std::min(traj.t_end(), input.times_s().back()));
-    MESSAGE(std::string(name) + ": " + to_string(s));
+    const std::string line = std::string(name) + ": " + to_string(s);
+    MESSAGE(line);
     CHECK(s.stationary_start_s > 2.0);
   }
 }

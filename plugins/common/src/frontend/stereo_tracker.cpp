@@ -22,6 +22,9 @@ namespace crvios::common {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Pyramid levels above the base for left-right KLT of a feature seeded with
+// last frame's disparity.
+constexpr int kSeededLevels = 1;
 
 struct Track {
   uint64_t id;
@@ -122,12 +125,12 @@ struct StereoTracker::Impl {
   }
 
   void klt(const std::vector<cv::Mat>& from, const std::vector<cv::Mat>& to, const std::vector<cv::Point2f>& p,
-           std::vector<cv::Point2f>& q, std::vector<uint8_t>& ok) {
+           std::vector<cv::Point2f>& q, std::vector<uint8_t>& ok, int levels = -1) {
     ok.assign(p.size(), 0);
     if (p.empty()) return;
     std::vector<float> err;
-    cv::calcOpticalFlowPyrLK(from, to, p, q, ok, err, win(), params.pyramid_levels, criteria(),
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    cv::calcOpticalFlowPyrLK(from, to, p, q, ok, err, win(), levels < 0 ? params.pyramid_levels : levels,
+                             criteria(), cv::OPTFLOW_USE_INITIAL_FLOW);
   }
 
   // Where a left point at infinity appears in the right image.
@@ -148,7 +151,26 @@ struct StereoTracker::Impl {
       if (i < has_guess.size() && has_guess[i]) continue;
       q1[i] = rotation_guess(n0[i], p0[i]);
     }
-    klt(pyr0, pyr1, p0, q1, ok);
+    // A feature matched in the last frame comes with its disparity carried
+    // along, a seed within a pixel or two: it needs no coarse levels, which
+    // saves most of the cost of matching it.
+    std::vector<size_t> seeded, cold;
+    for (size_t i = 0; i < n; ++i) (i < has_guess.size() && has_guess[i] ? seeded : cold).push_back(i);
+    ok.assign(n, 0);
+    for (const auto* group : {&seeded, &cold}) {
+      if (group->empty()) continue;
+      std::vector<cv::Point2f> a(group->size()), b(group->size());
+      for (size_t j = 0; j < group->size(); ++j) {
+        a[j] = p0[(*group)[j]];
+        b[j] = q1[(*group)[j]];
+      }
+      std::vector<uint8_t> st;
+      klt(pyr0, pyr1, a, b, st, group == &seeded ? std::min(params.pyramid_levels, kSeededLevels) : -1);
+      for (size_t j = 0; j < group->size(); ++j) {
+        q1[(*group)[j]] = b[j];
+        ok[(*group)[j]] = st[j];
+      }
+    }
     n1.assign(n, Eigen::Vector2d(kNaN, kNaN));
     for (size_t i = 0; i < n; ++i) {
       if (!ok[i]) continue;
@@ -503,16 +525,22 @@ const std::vector<FeatureObservation>& StereoTracker::process(int64_t /*t_ns*/, 
   m.params.max_features = m.pending_max_features;
   m.stats = TrackerStats{};
   m.build_pyramids(img0, img1);
+  const int64_t t1 = thread_cpu_ns();
 
   if (m.have_prev && !m.tracks.empty()) {
     m.stats.ransac_rejected = m.track_temporal(R);
   } else {
     m.tracks.clear();
   }
+  const int64_t t2 = thread_cpu_ns();
   m.prune();
   m.stats.tracked = static_cast<int>(m.tracks.size());
   m.stats.detected = m.add_new_features();
   m.publish();
+  const int64_t t3 = thread_cpu_ns();
+  m.stats.pyramid_ns = t1 - t0;
+  m.stats.tracking_ns = t2 - t1;
+  m.stats.detection_ns = t3 - t2;
 
   std::swap(m.prev_pyr0, m.pyr0);
   m.left.release();  // it may alias the caller's borrowed image

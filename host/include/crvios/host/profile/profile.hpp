@@ -53,7 +53,8 @@ struct Profile {
   OutputSettings output;
   nlohmann::json source;  ///< the profile JSON as read, with --set overrides applied
 
-  /// The profile with every default filled in, as written to a run folder.
+  /// The profile with every default filled in, as written to a run folder
+  /// (itself a valid profile: `crvios run <run>/profile.json` repeats the run).
   nlohmann::json resolved() const;
 };
 

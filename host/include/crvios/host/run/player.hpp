@@ -130,7 +130,7 @@ struct PlayerStats {
   int64_t first_frame_t_ns = 0;
   int64_t last_frame_t_ns = 0;
   double wall_seconds = 0;
-  double estimator_cpu_seconds = 0;  ///< estimator thread CPU time (IMU + frames + policies)
+  double estimator_cpu_seconds = 0;  ///< estimator thread CPU time (IMU, frames, policies, observer)
   bool pinned = false;               ///< the estimator thread was pinned
 };
 

@@ -90,6 +90,12 @@ struct TrackerStats {
   int ransac_rejected = 0;  ///< temporal matches rejected by the two-point RANSAC
   int features = 0;         ///< size of the output (tracked + detected)
   int64_t cpu_ns = 0;       ///< thread CPU time of process()
+  // Its parts (thread CPU time): resize, brightness and pyramids; temporal
+  // KLT + stereo matching + RANSAC of the tracked features; pruning, FAST and
+  // stereo matching of the new ones.
+  int64_t pyramid_ns = 0;
+  int64_t tracking_ns = 0;
+  int64_t detection_ns = 0;
 };
 
 class StereoTracker {

@@ -3,13 +3,20 @@
 rotation RMSE, CPU usage, baseline vs CRVIOS, with the change) from the
 summary.json of pairs of run folders.
 
-  scripts/crvios_table.py NAME=BASELINE_RUN,CRVIOS_RUN [NAME=...] [--markdown]
+  scripts/crvios_table.py NAME=BASELINE_RUN,CRVIOS_RUN [NAME=...] [--markdown] [--stress]
+
+--stress adds, per pair, the periodic-stress criteria read from the run
+logs (frames.csv): for each stress onset the time until chi is back under
+chi_T (first sample after the onset with chi < chi_T), frames lost to lag,
+and whether the run stayed finite and within 1 m ATE (no divergence).
 
 Change columns follow the paper: baseline - CRVIOS (positive = CRVIOS better
 or cheaper), and the relative change in percent of the baseline.
 """
 import argparse
+import csv
 import json
+import math
 import os
 import sys
 
@@ -23,6 +30,52 @@ def summary(run_dir):
         sys.exit(f"crvios_table: {path}: {e}")
 
 
+def stress_report(run_dir, chi_t_default=None):
+    """Stress onsets, chi recovery per onset, frames lost during/outside stress."""
+    path = os.path.join(run_dir, "frames.csv")
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        sys.exit(f"crvios_table: {path}: {e}")
+    if not rows:
+        return {"onsets": [], "recovery_s": [], "lost_in_stress": 0, "lost_outside": 0}
+    t0 = int(rows[0]["t_ns"])
+    onsets, recovery, pending = [], [], None
+    chi_t = chi_t_default
+    prev_stress, prev_chi = False, None
+    lost_in, lost_out = 0, 0
+    for r in rows:
+        t = (int(r["t_ns"]) - t0) * 1e-9
+        stress = r.get("stress_active") == "1"
+        for item in (r.get("diagnostics") or "").split(";"):
+            if item.startswith("delta_thresholds.chi_T="):
+                chi_t = float(item.split("=", 1)[1])
+        if r["outcome"] == "lost":
+            if stress:
+                lost_in += 1
+            else:
+                lost_out += 1
+        if stress and not prev_stress:
+            if pending is not None:
+                recovery.append(None)
+            onsets.append(t)
+            pending = t
+        chi = r.get("chi")
+        chi = float(chi) if chi not in (None, "") else None
+        # A new sample shows as a change of the logged chi; a sample equal to
+        # the previous one changes nothing in the decision either.
+        if pending is not None and chi is not None and chi_t is not None and t > pending and chi < chi_t and \
+                chi != prev_chi:
+            recovery.append(t - pending)
+            pending = None
+        prev_stress, prev_chi = stress, chi
+    if pending is not None:
+        recovery.append(None)
+    return {"onsets": onsets, "recovery_s": recovery, "lost_in_stress": lost_in, "lost_outside": lost_out,
+            "chi_T": chi_t}
+
+
 def cell(x, digits):
     return "-" if x is None else f"{x:.{digits}f}"
 
@@ -31,14 +84,18 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("pairs", nargs="+", help="NAME=BASELINE_RUN,CRVIOS_RUN")
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--stress", action="store_true", help="add the periodic-stress criteria from frames.csv")
     args = ap.parse_args()
     rows = []
+    stress_dirs = []
     for pair in args.pairs:
         if "=" not in pair or "," not in pair:
             sys.exit(f"crvios_table: expected NAME=BASELINE_RUN,CRVIOS_RUN, found {pair!r}")
         name, runs = pair.split("=", 1)
         base_dir, crvios_dir = runs.split(",", 1)
         rows.append((name, summary(base_dir), summary(crvios_dir)))
+        if args.stress:
+            stress_dirs.append((name, base_dir, crvios_dir))
 
     metrics = [("Trans. RMSE (m)", "ate_trans_rmse_m", 3), ("Rot. RMSE (deg)", "ate_rot_rmse_deg", 3),
                ("CPU usage %", "cpu_usage_percent", 1), ("frames processed", "frames_processed", 0),
@@ -56,6 +113,27 @@ def main():
             pct = None if change is None or not vb else 100.0 * change / vb
             print(sep.join(f"{v:>16}" for v in [name, cell(vb, digits), cell(vc, digits), cell(change, digits),
                                                 cell(pct, 1)]))
+
+    if stress_dirs:
+        print()
+        print("periodic stress" + (" (chi_T from the CRVIOS run; recovery = first chi sample < chi_T after the onset)"))
+        head = ["run", "onsets (s)", "chi < chi_T after (s)", "lost in stress", "lost outside", "ATE (m)", "diverged"]
+        if args.markdown:
+            print("| " + " | ".join(head) + " |")
+            print("|" + "|".join(["---"] * len(head)) + "|")
+        chi_t = None
+        for name, base_dir, crvios_dir in stress_dirs:
+            c = stress_report(crvios_dir)
+            chi_t = c.get("chi_T")
+            for label, d, rep in ((name + " baseline", base_dir, stress_report(base_dir, chi_t)),
+                                  (name + " CRVIOS", crvios_dir, c)):
+                s = summary(d)
+                ate = s.get("ate_trans_rmse_m")
+                diverged = ate is None or not math.isfinite(ate) or ate > 1.0
+                rec = ", ".join("-" if r is None else f"{r:.2f}" for r in rep["recovery_s"])
+                vals = [label, ", ".join(f"{o:.1f}" for o in rep["onsets"]), rec, str(rep["lost_in_stress"]),
+                        str(rep["lost_outside"]), cell(ate, 4), "yes" if diverged else "no"]
+                print(("| " + " | ".join(vals) + " |") if args.markdown else "  ".join(vals))
 
 
 if __name__ == "__main__":

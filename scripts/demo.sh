@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The main job on a built-in default: renders a synthetic stereo-inertial
-# EuRoC-format sequence (the "medium" preset), runs the msckf estimator on it
-# with the baseline profile and with the CRVIOS adaptive profile, and prints
-# accuracy and CPU usage of both.
+# EuRoC-format sequence (30 s of the "medium" preset), runs the msckf
+# estimator on it with the baseline profile (profiles/msckf.json) and with the
+# CRVIOS adaptive profile (profiles/msckf-crvios.json, real-time player), and
+# prints accuracy and CPU usage of both. The sequence is rendered once and
+# reused by later runs.
 #
 #   scripts/demo.sh [OUT_DIR]          default: runs/demo
 set -euo pipefail
@@ -14,7 +16,7 @@ crvios="$root/build/bin/crvios"
 data="$out/sim-medium"
 if [ ! -f "$data/mav0/imu0/data.csv" ]; then
   echo "== rendering a synthetic sequence into $data"
-  "$crvios" sim --out "$data" --preset medium --duration 40 --seed 1
+  "$crvios" sim --out "$data" --preset medium --duration 30 --seed 1
 fi
 for profile in msckf msckf-crvios; do
   echo "== crvios run profiles/$profile.json"
@@ -24,10 +26,23 @@ echo "== results"
 /usr/bin/python3 - "$out" <<'PY'
 import json, sys, os
 out = sys.argv[1]
-print(f"{'profile':16s} {'ATE trans (m)':>14s} {'ATE rot (deg)':>14s} {'CPU %':>8s} {'processed':>10s} {'dropped':>8s} {'lost':>6s}")
+rows = {}
+print(f"{'profile':14s} {'ATE trans (m)':>13s} {'ATE rot (deg)':>13s} {'CPU %':>7s} {'processed':>9s} {'dropped':>7s} {'lost':>5s}")
 for p in ("msckf", "msckf-crvios"):
     s = json.load(open(os.path.join(out, p, "summary.json")))
-    print(f"{p:16s} {s.get('ate_trans_rmse_m', float('nan')):14.3f} {s.get('ate_rot_rmse_deg', float('nan')):14.2f} "
-          f"{s['cpu_usage_percent']:8.1f} {s['frames_processed']:10d} {s['frames_dropped_policy']:8d} {s['frames_lost_lag']:6d}")
+    rows[p] = s
+    print(f"{p:14s} {s.get('ate_trans_rmse_m', float('nan')):13.3f} {s.get('ate_rot_rmse_deg', float('nan')):13.2f} "
+          f"{s['cpu_usage_percent']:7.1f} {s['frames_processed']:9d} {s['frames_dropped_policy']:7d} {s['frames_lost_lag']:5d}")
+b, c = rows["msckf"], rows["msckf-crvios"]
+if b["cpu_usage_percent"] > 0:
+    change = 100 * (1 - c['cpu_usage_percent'] / b['cpu_usage_percent'])
+    print(f"\nCRVIOS used {abs(change):.0f} % {'less' if change >= 0 else 'more'} CPU than the baseline "
+          f"on this {b['sequence_seconds']:.0f} s sequence.")
+print("""
+  msckf         baseline: the stereo MSCKF with fixed parameters, every frame processed (offline player)
+  msckf-crvios  the same estimator adapted online by the CRVIOS policies (real-time player)
+  ATE           absolute trajectory error against the sequence's ground truth, RMSE after posyaw alignment
+  CPU %         process CPU seconds / sequence seconds x 100 (100 = one core busy)
+  dropped       frames the policies chose to skip;  lost: frames that arrived while the estimator was busy""")
 PY
 echo "outputs in $out/<profile>/ (trajectory.tum, frames.csv, summary.json)"

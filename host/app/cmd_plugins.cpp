@@ -66,16 +66,20 @@ std::string to_text(const PluginRegistry& r, bool color) {
       out << "  parameters: none\n\n";
       continue;
     }
-    size_t w = 2;
-    for (const ParamDescriptor& d : p.params) w = std::max(w, d.id.size());
+    // Column widths from the longest id and unit, so that "changeable" lines up.
+    size_t w = 9, uw = 4;
+    for (const ParamDescriptor& d : p.params) {
+      w = std::max(w, d.id.size());
+      uw = std::max(uw, d.unit.size());
+    }
     char line[512];
-    std::snprintf(line, sizeof line, "  %-*s  %-7s  %10s  %10s  %10s  %-9s  %s\n", static_cast<int>(w), "parameter",
-                  "type", "min", "max", "default", "unit", "changeable");
+    std::snprintf(line, sizeof line, "  %-*s  %-7s  %10s  %10s  %10s  %-*s  %s\n", static_cast<int>(w), "parameter",
+                  "type", "min", "max", "default", static_cast<int>(uw), "unit", "changeable");
     out << line;
     for (const ParamDescriptor& d : p.params) {
-      std::snprintf(line, sizeof line, "  %-*s  %-7s  %10s  %10s  %10s  %-9s  %s\n", static_cast<int>(w), d.id.c_str(),
+      std::snprintf(line, sizeof line, "  %-*s  %-7s  %10s  %10s  %10s  %-*s  %s\n", static_cast<int>(w), d.id.c_str(),
                     d.integer ? "integer" : "real", number(d.min_value).c_str(), number(d.max_value).c_str(),
-                    number(d.default_value).c_str(), d.unit.empty() ? "-" : d.unit.c_str(),
+                    number(d.default_value).c_str(), static_cast<int>(uw), d.unit.empty() ? "-" : d.unit.c_str(),
                     d.online ? "online" : "before start");
       out << line;
     }

@@ -73,6 +73,7 @@ int32_t AgilityDropper::on_decide(const crvios_frame_context& frame, crvios_deci
   sdk::add_diagnostic(out, "alpha_T_a", threshold_a_);
   sdk::add_diagnostic(out, "N_P", processed_);
   sdk::add_diagnostic(out, "kappa_f", kappa_f);
+  sdk::add_diagnostic(out, "threshold_adapted", last_adaptation_);
   out.drop = 0;
   if (frame.estimator_status == CRVIOS_TRACKING_INITIALIZING) {
     sdk::set_reason(out, "estimator initializing: no drop");
@@ -105,12 +106,15 @@ int32_t AgilityDropper::on_frame_done(const crvios_frame_outcome& outcome) {
     processed_ -= queue_.front();
     queue_.pop_front();
   }
+  last_adaptation_ = 0;
   if (queue_.size() < l_i) return CRVIOS_OK;  // N(P) over a partial queue would say nothing
   const double factor = 1.0 + param(step_);
   if (processed_ > param(n_max_)) {
+    last_adaptation_ = 1;
     threshold_w_ = std::min(threshold_w_ * factor, param(w_max_));
     threshold_a_ = std::min(threshold_a_ * factor, param(a_max_));
   } else if (processed_ < param(n_min_)) {
+    last_adaptation_ = -1;
     threshold_w_ = std::max(threshold_w_ / factor, param(w_min_));
     threshold_a_ = std::max(threshold_a_ / factor, param(a_min_));
   }

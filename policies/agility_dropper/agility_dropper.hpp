@@ -51,6 +51,10 @@ class AgilityDropper : public sdk::Policy {
   std::deque<int> queue_;                   ///< 1 processed, 0 dropped
   int processed_ = 0;
   double threshold_w_ = 0, threshold_a_ = 0;
+  /// The threshold adaptation made after the latest outcome: +1 raised
+  /// (N(P) > n_processed_max), -1 lowered (N(P) < n_processed_min), 0 none;
+  /// logged with the next decision, which is the first one it affects.
+  int last_adaptation_ = 0;
 };
 
 }  // namespace crvios::policies

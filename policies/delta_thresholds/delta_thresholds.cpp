@@ -87,12 +87,20 @@ int32_t DeltaThresholds::on_decide(const crvios_frame_context& frame, crvios_dec
                              " > " + fmt(param(kappa_0_f_)) + ": drop");
     return CRVIOS_OK;
   }
+  // Algorithm 1's ELSIF: reached also when Delta > Delta_0 but the drop was
+  // not allowed; the reason says which guard held it back.
+  std::string held;
+  if (delta > param(delta_0_))
+    held = frame.estimator_status == CRVIOS_TRACKING_INITIALIZING
+               ? " (> Delta_0 but estimator initializing: no drop)"
+               : " (> Delta_0 but kappa_f " + fmt(kappa_f) + " <= kappa_0_f " + fmt(param(kappa_0_f_)) + ": no drop)";
   if (!(kappa_p > param(kappa_0_p_))) {
-    sdk::set_reason(out, "Delta " + fmt(delta) + ", kappa_p " + fmt(kappa_p) + " <= kappa_0_p: no change");
+    sdk::set_reason(out, "Delta " + fmt(delta) + held + ", kappa_p " + fmt(kappa_p) + " <= kappa_0_p " +
+                             fmt(param(kappa_0_p_)) + ": no change");
     return CRVIOS_OK;
   }
   int32_t status = CRVIOS_OK;
-  std::string reason = "Delta " + fmt(delta) + ":";
+  std::string reason = "Delta " + fmt(delta) + held + ":";
   bool changed = false;
   const struct {
     Adapted* a;

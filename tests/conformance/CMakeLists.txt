@@ -39,7 +39,8 @@ cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL crvios_add_conformance
 set(broken_dir ${CMAKE_BINARY_DIR}/tests/broken_plugins)
 add_test(NAME conformance.broken_fixtures
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_broken.py $<TARGET_FILE:crvios>
-          ${broken_dir}/crvios_broken.so ${broken_dir}/crvios_abi2_only.so)
+          ${broken_dir}/crvios_broken.so ${broken_dir}/crvios_abi2_only.so
+          ${broken_dir}/crvios_broken_policy.so)
 set_tests_properties(conformance.broken_fixtures PROPERTIES LABELS conformance TIMEOUT 600)
 
 add_test(NAME conformance.cli

@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
 """Runs `crvios conformance` on the deliberately broken fixtures and checks
 that the suite fails them AND names each planted fault (see
-tests/plugins/broken/broken.c, F1..F7), while the checks the fixture does
+tests/plugins/broken/broken.c, F1..F7, and broken_policy.c, P1..P2), while the checks the fixture does
 not break still pass (so the suite discriminates rather than failing all)."""
 import json
 import subprocess
 import sys
 
-crvios, broken, abi2 = sys.argv[1:4]
+crvios, broken, abi2, broken_policy = sys.argv[1:5]
 errors = []
 
 
@@ -57,6 +57,16 @@ if code != 1:
     errors.append(f"ABI-2 library: exit {code}, expected 1")
 expect(checks, "library.load", ["fail"], "plugin speaks ABI 2, host speaks 1..1", "ABI")
 expect(checks, "library.negotiation", ["skip"], None, "ABI")
+
+code, report, checks = run(broken_policy)
+if code != 1 or report["passed"]:
+    errors.append(f"broken policy: exit {code}, passed={report['passed']}; expected exit 1 and passed=false")
+expect(checks, "policy.determinism", ["fail"], "differs", "P1")
+expect(checks, "policy.requested_params", ["fail"], "undeclared parameter 'frontend.max_feature'", "P2")
+expect(checks, "policy.requested_params", ["fail"], "backend.max_iterations=1000 outside", "P2")
+for ok in ["library.load", "library.exports", "library.negotiation", "library.descriptors", "library.cycles",
+           "create.refusals", "params.descriptors", "params.refusals", "policy.lifecycle", "policy.bad_inputs"]:
+    expect(checks, ok, ["pass", "warn"], None, "ok")
 
 if errors:
     print("\n".join("FAIL " + e for e in errors))

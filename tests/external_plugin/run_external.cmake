@@ -22,8 +22,19 @@ function(step name)
 endfunction()
 
 step("install crvios to ${prefix}" ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${prefix})
+# Only the scratch prefix may provide the package: no package registry, no
+# system prefixes.
 step("configure the external plugin" ${CMAKE_COMMAND} -S ${src} -B ${build} -G ${GENERATOR}
-     -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=RelWithDebInfo)
+     -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=RelWithDebInfo
+     -DCMAKE_FIND_USE_PACKAGE_REGISTRY=OFF -DCMAKE_FIND_USE_SYSTEM_PACKAGE_REGISTRY=OFF
+     -DCMAKE_FIND_USE_CMAKE_SYSTEM_PATH=OFF)
+foreach(expected "crvios package: ${prefix}/" "crvios includes: ${prefix}/include")
+  string(FIND "${step_output}" "${expected}" at)
+  if(at LESS 0)
+    message(FATAL_ERROR "external plugin test: configured against the wrong crvios (expected '${expected}'):\n${step_output}")
+  endif()
+endforeach()
+message(STATUS "found the installed package and headers under ${prefix}")
 step("build the external plugin" ${CMAKE_COMMAND} --build ${build})
 set(plugin ${build}/crvios_external_cpu_guard.so)
 if(NOT EXISTS ${plugin})

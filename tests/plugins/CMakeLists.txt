@@ -1,7 +1,8 @@
 # Test plugins.
 #  - crvios_c_examples (plain C11, -pedantic): estimator imu_dead_reckoning and
 #    policy fixed_decimation; a regular plugin, listed by `crvios plugins`.
-#  - crvios_broken, crvios_abi2_only: faulty fixtures for the conformance
+#  - crvios_broken, crvios_broken_policy, crvios_abi2_only: faulty fixtures
+#    (an estimator, a policy, an ABI-2-only library) for the conformance
 #    suite and the loader tests, built OUTSIDE the plugin directory (and
 #    never installed) so that no search path finds them by accident.
 crvios_add_plugin(c_examples SOURCES
@@ -20,5 +21,31 @@ function(crvios_add_broken_fixture target)
   crvios_warnings(${target})
 endfunction()
 crvios_add_broken_fixture(broken broken/broken.c)
+crvios_add_broken_fixture(broken_policy broken/broken_policy.c)
 crvios_add_broken_fixture(abi2_only broken/abi2_only.c)
-add_custom_target(crvios_test_plugins DEPENDS c_examples broken abi2_only)
+add_custom_target(crvios_test_plugins DEPENDS c_examples broken broken_policy abi2_only)
+
+# The ABI headers compile on their own as C11 and as C++17 with
+# -Wall -Wextra -pedantic -Werror (always, whatever CRVIOS_WERROR says): one
+# translation unit per header, so that a header missing one of its own
+# includes is caught too. The C++ SDK header is checked as C++17. Part of
+# `all`: a header that stops compiling breaks the build.
+file(GLOB abi_headers RELATIVE ${PROJECT_SOURCE_DIR}/plugin_api/include CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/plugin_api/include/crvios/*.h)
+set(header_check_sources "")
+foreach(h ${abi_headers} crvios/sdk/plugin.hpp)
+  string(MAKE_C_IDENTIFIER ${h} stem)
+  set(cpp ${CMAKE_CURRENT_BINARY_DIR}/header_check/${stem}.cpp)
+  file(CONFIGURE OUTPUT ${cpp} CONTENT "#include <${h}>\nint crvios_header_check_cpp_${stem}(void);\nint crvios_header_check_cpp_${stem}(void) { return 0; }\n")
+  list(APPEND header_check_sources ${cpp})
+  if(h MATCHES "\\.h$")
+    set(c ${CMAKE_CURRENT_BINARY_DIR}/header_check/${stem}.c)
+    file(CONFIGURE OUTPUT ${c} CONTENT "#include <${h}>\nint crvios_header_check_c_${stem}(void);\nint crvios_header_check_c_${stem}(void) { return 0; }\n")
+    list(APPEND header_check_sources ${c})
+  endif()
+endforeach()
+add_library(abi_header_check OBJECT ${header_check_sources})
+target_link_libraries(abi_header_check PRIVATE crvios::plugin_api)
+set_target_properties(abi_header_check PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+  CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON CXX_EXTENSIONS OFF)
+target_compile_options(abi_header_check PRIVATE -Wall -Wextra -pedantic -Werror)

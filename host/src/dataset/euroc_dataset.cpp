@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <mutex>
 
 namespace crvios::dataset {
 
@@ -22,7 +23,7 @@ struct FrameEntry {
   int64_t t_ns = 0;
   std::vector<std::string> paths;    // one PNG per camera
   std::vector<std::string> sources;  // "<data.csv>:<line>" per camera, for messages
-  bool bad = false;                  // found undecodable; skipped from then on
+  bool bad = false;                  // found undecodable; skipped from then on (guarded by Impl::mutex)
 };
 
 std::string where(const std::string& csv, long line) { return csv + ":" + std::to_string(line); }
@@ -91,11 +92,14 @@ struct EurocDataset::Impl {
   size_t frame_pos = 0;
   SkipCounts skips;
   std::vector<std::string> warnings;
+  // Deferred decoding (load_images) may run on a consumer thread while
+  // next() runs on the reader's: guards FrameEntry::bad, skips, warnings.
+  std::mutex mutex;
 
   void read_calibration(const fs::path& dir);
   void build_frames(const fs::path& dir);
   void read_imu(const fs::path& dir);
-  bool load(FrameEntry& entry, Frame& frame);
+  bool load(FrameEntry& entry, Frame& frame, std::string* error);
 };
 
 void EurocDataset::Impl::read_calibration(const fs::path& dir) { calibration = read_calibration_files(dir, options.cameras); }
@@ -218,7 +222,9 @@ void EurocDataset::Impl::read_imu(const fs::path& dir) {
   if (gaps > 10) warnings.push_back(csv.string() + ": " + std::to_string(gaps - 10) + " more IMU gaps not listed");
 }
 
-bool EurocDataset::Impl::load(FrameEntry& entry, Frame& frame) {
+bool EurocDataset::Impl::load(FrameEntry& entry, Frame& frame, std::string* error) {
+  // Decoding runs unlocked (it is the expensive part and touches only this
+  // frame); the bookkeeping of a failure is locked.
   frame.images.resize(entry.paths.size());
   for (size_t k = 0; k < entry.paths.size(); ++k) {
     cv::Mat image;
@@ -237,10 +243,14 @@ bool EurocDataset::Impl::load(FrameEntry& entry, Frame& frame) {
       }
     }
     if (image.empty()) {
+      const std::string message = entry.sources[k] + ": image " + entry.paths[k] + " " + reason + "; frame " +
+                                  std::to_string(entry.t_ns) + " skipped";
+      std::lock_guard<std::mutex> lock(mutex);
       ++(exists ? skips.unreadable_images : skips.missing_images);
-      warnings.push_back(entry.sources[k] + ": image " + entry.paths[k] + " " + reason + "; frame " +
-                         std::to_string(entry.t_ns) + " skipped");
+      warnings.push_back(message);
       entry.bad = true;
+      if (error != nullptr) *error = message;
+      frame.images.clear();
       return false;
     }
     const CameraCalibration& cal = calibration.cameras[k];
@@ -300,7 +310,9 @@ double EurocDataset::duration_s() const { return static_cast<double>(end_ns() - 
 double EurocDataset::camera_rate_hz() const { return impl_->calibration.cameras.front().rate_hz; }
 const std::vector<int64_t>& EurocDataset::frame_times_ns() const { return impl_->frame_times; }
 
-bool EurocDataset::next(Event& out) {
+bool EurocDataset::next(Event& out) { return next(out, true); }
+
+bool EurocDataset::next(Event& out, bool load_images) {
   Impl& s = *impl_;
   for (;;) {
     const bool has_imu = s.imu_pos < s.imu.size();
@@ -313,11 +325,40 @@ bool EurocDataset::next(Event& out) {
     }
     const size_t index = s.frame_pos++;
     FrameEntry& entry = s.frames[index];
-    if (entry.bad || !s.load(entry, out.frame)) continue;
+    bool bad = false;
+    {
+      std::lock_guard<std::mutex> lock(s.mutex);
+      bad = entry.bad;
+    }
+    if (bad) continue;
+    if (load_images) {
+      if (!s.load(entry, out.frame, nullptr)) continue;
+    } else {
+      out.frame.images.clear();
+      out.frame.t_ns = entry.t_ns;
+      out.frame.paths = entry.paths;
+    }
     out.kind = Event::Kind::Frame;
     out.frame.index = index;
     return true;
   }
+}
+
+bool EurocDataset::load_images(Frame& frame, std::string* error) {
+  Impl& s = *impl_;
+  if (frame.index >= s.frames.size()) {
+    if (error != nullptr) *error = "frame index " + std::to_string(frame.index) + " is not in the dataset";
+    return false;
+  }
+  FrameEntry& entry = s.frames[frame.index];
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    if (entry.bad) {
+      if (error != nullptr) *error = "frame " + std::to_string(entry.t_ns) + " was found undecodable before";
+      return false;
+    }
+  }
+  return s.load(entry, frame, error);
 }
 
 void EurocDataset::rewind() {

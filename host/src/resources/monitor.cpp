@@ -80,6 +80,7 @@ class MonitorBase : public ResourceMonitor {
       next_due_ns_ = t_ns;
     }
     const double t_s = static_cast<double>(t_ns - *t0_ns_) * 1e-9;
+    last_t_s_ = t_s;
     update_stress(t_s);
     on_frame(std::max<int64_t>(0, frame_cpu_ns));
     if (t_ns < next_due_ns_) return std::nullopt;
@@ -102,6 +103,7 @@ class MonitorBase : public ResourceMonitor {
   virtual void on_frame(int64_t /*frame_cpu_ns*/) {}
   virtual void measure(int64_t t_ns, double t_s, crvios_resource_sample& out) = 0;
   double stress_load() const { return stress_window_ ? settings_.stress.load_percent : 0.0; }
+  double last_t_s() const { return last_t_s_; }
 
   ResourceSettings settings_;
   crvios_cpu_spec measured_;
@@ -121,6 +123,7 @@ class MonitorBase : public ResourceMonitor {
   }
 
   int64_t period_ns_ = 1000000000;
+  double last_t_s_ = 0;
   std::optional<int64_t> t0_ns_;
   int64_t next_due_ns_ = 0;
   bool stress_window_ = false;
@@ -193,6 +196,11 @@ class VirtualMonitor : public MonitorBase {
     }
   }
   double scale() const { return scale_; }
+
+  int64_t emulated_frame_wall_ns(int64_t frame_cpu_ns) const override {
+    const double others = std::clamp(settings_.external_load.at(last_t_s()) + stress_load(), 0.0, 95.0);
+    return std::llround(static_cast<double>(std::max<int64_t>(0, frame_cpu_ns)) * scale_ / (1.0 - others / 100.0));
+  }
 
  protected:
   void on_frame(int64_t frame_cpu_ns) override { cpu_ns_ += frame_cpu_ns; }

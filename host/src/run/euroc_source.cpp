@@ -3,7 +3,7 @@
 namespace crvios::run::detail {
 
 bool EurocSource::next(SensorEvent& out) {
-  if (!dataset_.next(event_)) return false;
+  if (!dataset_.next(event_, /*load_images=*/false)) return false;
   if (event_.kind == dataset::Event::Kind::Imu) {
     out.kind = SensorEvent::Kind::Imu;
     out.t_ns = event_.imu.t_ns;
@@ -15,12 +15,24 @@ bool EurocSource::next(SensorEvent& out) {
       out.imu.accel_i[k] = event_.imu.accel_i[k];
     }
     out.images.clear();
+    out.images_deferred = false;
   } else {
     out.kind = SensorEvent::Kind::Frame;
     out.t_ns = event_.frame.t_ns;
     out.frame_index = event_.frame.index;
-    out.images = std::move(event_.frame.images);
+    out.images.clear();
+    out.images_deferred = true;
   }
+  return true;
+}
+
+bool EurocSource::load_images(SensorEvent& event, std::string& error) {
+  // Its own Frame (not event_, which the reader thread reuses).
+  dataset::Frame frame;
+  frame.index = static_cast<size_t>(event.frame_index);
+  if (!dataset_.load_images(frame, &error)) return false;
+  event.images = std::move(frame.images);
+  event.images_deferred = false;
   return true;
 }
 

@@ -11,6 +11,9 @@ class EurocSource : public SensorSource {
   explicit EurocSource(dataset::EurocDataset& dataset) : dataset_(dataset) {}
   bool next(SensorEvent& out) override;
   size_t frame_count() const override { return dataset_.frame_count(); }
+  /// Frames come with images_deferred: decoded here, on the estimator
+  /// thread, only for frames that are processed.
+  bool load_images(SensorEvent& event, std::string& error) override;
 
  private:
   dataset::EurocDataset& dataset_;

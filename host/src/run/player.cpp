@@ -303,7 +303,7 @@ class PlayerLoop {
     stats_.last_frame_t_ns = t_ns;
   }
 
-  void frame(const SensorEvent& event) {
+  void frame(SensorEvent& event) {
     FrameRecord record;
     record.t_ns = event.t_ns;
     record.frame_index = event.frame_index;
@@ -362,10 +362,19 @@ class PlayerLoop {
     }
 
     int64_t cpu_ns = 0;
+    // Images are decoded only now that the frame is to be processed, so that
+    // a drop saves the decode as well (it costs as much as the estimator).
+    std::string load_error;
+    const bool load_failed =
+        !drop && event.images_deferred && (source_ == nullptr || !source_->load_images(event, load_error));
     if (drop) {
       record.outcome = FrameOutcome::Dropped;
       record.reason = dropped_by;
       ++stats_.frames_dropped_policy;
+    } else if (load_failed) {
+      record.outcome = FrameOutcome::Failed;
+      record.reason = "images not loaded: " + load_error;
+      ++stats_.frames_failed;
     } else {
       std::vector<crvios_image> images(event.images.size());
       for (size_t i = 0; i < event.images.size(); ++i) {
@@ -384,9 +393,17 @@ class PlayerLoop {
       frame.image_count = static_cast<uint32_t>(images.size());
       frame.t_ns = event.t_ns;
       frame.images = images.data();
+      const auto wall0 = std::chrono::steady_clock::now();
       const int64_t cpu0 = thread_cpu_ns();
       const int32_t rc = p_.estimator_->add_frame(p_.estimator_, &frame);
       cpu_ns = thread_cpu_ns() - cpu0;
+      if (p_.config_.mode == profile::PlayerMode::Realtime && p_.monitor_ != nullptr) {
+        // An emulated slower board (resources mode virtual) takes longer for
+        // this frame than this machine did: wait out the difference, so that
+        // the queue fills and frames are lost as they would be there.
+        const int64_t board_ns = p_.monitor_->emulated_frame_wall_ns(cpu_ns);
+        if (board_ns > cpu_ns) std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(board_ns));
+      }
       record.frame_cpu_ns = cpu_ns;
       last_frame_cpu_ns_ = cpu_ns;
       if (rc < 0) {
@@ -418,7 +435,7 @@ class PlayerLoop {
 
     crvios_frame_outcome outcome{};
     outcome.struct_size = sizeof outcome;
-    outcome.processed = drop ? 0u : 1u;
+    outcome.processed = drop || load_failed ? 0u : 1u;
     outcome.t_ns = event.t_ns;
     outcome.frame_index = event.frame_index;
     outcome.changes_applied = record.changes_applied;
@@ -435,6 +452,7 @@ class PlayerLoop {
   }
 
   Player& p_;
+  SensorSource* source_ = nullptr;  ///< for deferred images (load_images), set by Player::run
   std::vector<DecisionBuffers> buffers_;
   PlayerStats stats_;
   uint32_t status_ = CRVIOS_TRACKING_INITIALIZING;
@@ -448,6 +466,7 @@ class PlayerLoop {
 
 PlayerStats Player::run(SensorSource& source) {
   PlayerLoop loop(*this);
+  loop.source_ = &source;
   loop.start();
 
   EventQueue queue;

@@ -1,26 +1,43 @@
 #include "crvios/host/sim/renderer.hpp"
 
-#include "crvios/host/sim/camera_model.hpp"
+#include "crvios/host/error.hpp"
 #include "crvios/host/sim/rng.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace crvios::sim {
 
+common::CameraModel camera_model(const CameraCalibration& camera) {
+  const common::DistortionModel model = camera.distortion == Distortion::Radtan        ? common::DistortionModel::Radtan
+                                        : camera.distortion == Distortion::Equidistant ? common::DistortionModel::Equidistant
+                                                                                       : common::DistortionModel::None;
+  try {
+    return common::CameraModel(camera.width, camera.height, camera.fx, camera.fy, camera.cx, camera.cy, model,
+                               camera.distortion_coefficients);
+  } catch (const std::invalid_argument& e) {
+    throw InputError("calibration of " + (camera.name.empty() ? std::string("a camera") : camera.name) + ": " +
+                     e.what());
+  }
+}
+
 CameraRays::CameraRays(const CameraCalibration& camera) : width(camera.width), height(camera.height) {
-  const CameraModel model(camera);
+  const common::CameraModel model = camera_model(camera);
+  // unproject() gives the ray (x, y, 1); the renderer wants unit bearings
+  // (pixel footprints are angles between them).
   const auto n = static_cast<size_t>(width) * static_cast<size_t>(height);
   ray.resize(n);
   angle.resize(n);
   std::vector<Eigen::Vector3d> row_above(static_cast<size_t>(width) + 1);
-  for (int c = 0; c <= width; ++c) row_above[static_cast<size_t>(c)] = model.unproject({c - 0.5, -0.5});
+  for (int c = 0; c <= width; ++c) row_above[static_cast<size_t>(c)] = model.unproject({c - 0.5, -0.5}).normalized();
   for (int r = 0; r < height; ++r) {
     std::vector<Eigen::Vector3d> row_below(static_cast<size_t>(width) + 1);
-    for (int c = 0; c <= width; ++c) row_below[static_cast<size_t>(c)] = model.unproject({c - 0.5, r + 0.5});
+    for (int c = 0; c <= width; ++c) row_below[static_cast<size_t>(c)] = model.unproject({c - 0.5, r + 0.5}).normalized();
     for (int c = 0; c < width; ++c) {
       const size_t i = static_cast<size_t>(r) * static_cast<size_t>(width) + static_cast<size_t>(c);
-      const Eigen::Vector3d bearing = model.unproject({static_cast<double>(c), static_cast<double>(r)});
+      const Eigen::Vector3d bearing =
+          model.unproject({static_cast<double>(c), static_cast<double>(r)}).normalized();
       ray[i] = bearing.cast<float>();
       max_off_axis = std::max(max_off_axis, std::acos(std::clamp(bearing.z(), -1.0, 1.0)));
       // Solid angle of the pixel from its corner bearings -> mean side angle.

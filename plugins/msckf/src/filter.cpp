@@ -277,38 +277,67 @@ bool Filter::apply_update(const std::vector<FeatureResidual>& residuals, UpdateR
   report->rows = static_cast<int>(m);
   if (m == 0) return false;
   const Eigen::Index n = P_.rows();
-  MatrixXd H = MatrixXd::Zero(m, n);
-  VectorXd r(m);
-  Eigen::Index row = 0;
-  for (const FeatureResidual& fr : residuals) {
-    const Eigen::Index h = fr.H.rows();
-    for (size_t k = 0; k < fr.clone_slots.size(); ++k)
-      H.block(row, kImuDim + kCloneDim * fr.clone_slots[k], h, kCloneDim) =
-          fr.H.block(0, kCloneDim * static_cast<Eigen::Index>(k), h, kCloneDim);
-    r.segment(row, h) = fr.r;
-    row += h;
-  }
-  // A tall system carries no more information than its n x n triangular
-  // factor (the noise is isotropic, so Q^T leaves it unchanged).
-  common::compress_measurement(H, r);
+  const Eigen::Index nc = n - kImuDim;  // the residuals touch only the clones
   const double var = config_.feature_noise * config_.feature_noise;
-  const MatrixXd HP = H * P_;
-  MatrixXd S = HP * H.transpose();
-  S.diagonal().array() += var;
-  const Eigen::LDLT<MatrixXd> ldlt(S);
-  if (ldlt.info() != Eigen::Success) {
-    report->update_refused = true;
-    return false;
+  VectorXd dx;
+  if (m > nc) {
+    // A tall system: its information is H^T H and H^T r (the noise is
+    // isotropic). Accumulating them feature by feature over the clones each
+    // feature sees costs far less than stacking the rows and compressing
+    // them by QR, and the correction then costs O(nc^2 n) (see
+    // normal_equations_update).
+    MatrixXd A = MatrixXd::Zero(nc, nc);
+    VectorXd b = VectorXd::Zero(nc);
+    for (const FeatureResidual& fr : residuals) {
+      const MatrixXd HtH = fr.H.transpose() * fr.H;
+      const VectorXd Htr = fr.H.transpose() * fr.r;
+      const size_t K = fr.clone_slots.size();
+      for (size_t a = 0; a < K; ++a) {
+        const Eigen::Index ra = kCloneDim * fr.clone_slots[a], ha = kCloneDim * static_cast<Eigen::Index>(a);
+        b.segment<kCloneDim>(ra) += Htr.segment<kCloneDim>(ha);
+        for (size_t c = 0; c < K; ++c) {
+          const Eigen::Index rc = kCloneDim * fr.clone_slots[c], hc = kCloneDim * static_cast<Eigen::Index>(c);
+          A.block<kCloneDim, kCloneDim>(ra, rc) += HtH.block<kCloneDim, kCloneDim>(ha, hc);
+        }
+      }
+    }
+    A /= var;
+    b /= var;
+    if (!common::normal_equations_update(P_, kImuDim, A, b, &dx)) {
+      report->update_refused = true;
+      return false;
+    }
+  } else {
+    MatrixXd H = MatrixXd::Zero(m, nc);
+    VectorXd r(m);
+    Eigen::Index row = 0;
+    for (const FeatureResidual& fr : residuals) {
+      const Eigen::Index h = fr.H.rows();
+      for (size_t k = 0; k < fr.clone_slots.size(); ++k)
+        H.block(row, kCloneDim * fr.clone_slots[k], h, kCloneDim) =
+            fr.H.block(0, kCloneDim * static_cast<Eigen::Index>(k), h, kCloneDim);
+      r.segment(row, h) = fr.r;
+      row += h;
+    }
+    // Few rows: the usual gain through the m x m innovation covariance.
+    const MatrixXd HP = H * P_.bottomRows(nc);  // H P with the zero IMU columns of H left out
+    MatrixXd S = HP.rightCols(nc) * H.transpose();
+    S.diagonal().array() += var;
+    const Eigen::LDLT<MatrixXd> ldlt(S);
+    if (ldlt.info() != Eigen::Success) {
+      report->update_refused = true;
+      return false;
+    }
+    const MatrixXd Kt = ldlt.solve(HP);  // K^T = S^-1 H P
+    dx = Kt.transpose() * r;
+    MatrixXd P_new = P_ - Kt.transpose() * HP;
+    symmetrize(P_new);
+    if (!dx.allFinite() || !P_new.allFinite() || (P_new.diagonal().array() < 0.0).any()) {
+      report->update_refused = true;
+      return false;
+    }
+    P_.swap(P_new);
   }
-  const MatrixXd Kt = ldlt.solve(HP);  // K^T = S^-1 H P
-  const VectorXd dx = Kt.transpose() * r;
-  MatrixXd P_new = P_ - Kt.transpose() * HP;
-  symmetrize(P_new);
-  if (!dx.allFinite() || !P_new.allFinite() || (P_new.diagonal().array() < 0.0).any()) {
-    report->update_refused = true;
-    return false;
-  }
-  P_.swap(P_new);
   imu_.q_w_i = (imu_.q_w_i * common::exp_quat(dx.segment<3>(kTh))).normalized();
   imu_.p_w_i += dx.segment<3>(kP);
   imu_.v_w_i += dx.segment<3>(kV);

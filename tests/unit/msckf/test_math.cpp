@@ -8,6 +8,8 @@
 
 #include <doctest/doctest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "sim_harness.hpp"
@@ -148,17 +150,25 @@ TEST_CASE("triangulation: exact data is recovered, noisy data converges, bad geo
   CHECK((exact.p_a - p).norm() < 1e-8);
 
   // 1 px noise at f = 460: depth error within a few percent at 4 m with 15 cm of motion plus stereo.
-  double worst = 0;
+  // The default gate (3 px) must accept every such point: 1 px per axis over
+  // ten observations gives an RMS of about 1.3 px at the optimum.
+  double worst = 0, mean_sq_rms_px = 0;
   for (int trial = 0; trial < 50; ++trial) {
     const TriangulationResult r = triangulate_inverse_depth(observe(p, 1.0 / 460.0, rng, 5));
     INFO("status: " << static_cast<int>(r.status) << " rms " << r.rms_error * 460.0 << " px, iterations " << r.iterations);
     REQUIRE(r.ok());
     worst = std::max(worst, (r.p_a - p).norm());
+    mean_sq_rms_px += std::pow(r.rms_error * 460.0, 2) / 50.0;
     CHECK(r.iterations <= 10);
     CHECK(r.rms_error < 3.0 / 460.0);
   }
-  MESSAGE("worst triangulation error over 50 noisy trials: " << worst << " m at 4 m depth");
+  MESSAGE("worst triangulation error over 50 noisy trials: " << worst << " m at 4 m depth; mean squared RMS "
+                                                             << mean_sq_rms_px << " px^2");
   CHECK(worst < 0.5);
+  // At the least-squares optimum the residual has 20 - 3 degrees of freedom:
+  // E[rms^2] = 2 * 17 / 20 px^2 = 1.7 px^2 (the sample mean has ~5 % spread).
+  // A solver that stops short of the optimum leaves more.
+  CHECK(mean_sq_rms_px == doctest::Approx(1.7).epsilon(0.2));
 
   // A point behind the cameras.
   TriangulationOptions opt;
@@ -215,4 +225,43 @@ TEST_CASE("null space: the projected system no longer depends on the feature") {
   CHECK(Hc.rows() == 10);
   CHECK((Hc.transpose() * Hc - Ht.transpose() * Ht).norm() < 1e-9);
   CHECK((Hc.transpose() * rc - Ht.transpose() * rt).norm() < 1e-9);
+}
+
+TEST_CASE("normal-equations update equals the standard Kalman update for a block-sparse H") {
+  std::mt19937 rng(8);
+  std::normal_distribution<double> N(0.0, 1.0);
+  const int n = 27, c0 = 15, nc = 12, m = 40;
+  Eigen::MatrixXd L(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) L(i, j) = 0.1 * N(rng);
+  Eigen::MatrixXd P = L * L.transpose() + 1e-4 * Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(m, n);
+  Eigen::VectorXd r(m);
+  for (int i = 0; i < m; ++i) {
+    for (int j = c0; j < n; ++j) H(i, j) = N(rng);
+    r(i) = 0.01 * N(rng);
+  }
+  const double sigma = 0.02;
+  // Reference: K = P H^T (H P H^T + s^2 I)^-1.
+  Eigen::MatrixXd S = H * P * H.transpose();
+  S.diagonal().array() += sigma * sigma;
+  const Eigen::MatrixXd K = P * H.transpose() * S.inverse();
+  const Eigen::VectorXd dx_ref = K * r;
+  const Eigen::MatrixXd P_ref = P - K * H * P;
+
+  const Eigen::MatrixXd Hc = H.rightCols(nc);
+  const Eigen::MatrixXd A = Hc.transpose() * Hc / (sigma * sigma);
+  const Eigen::VectorXd b = Hc.transpose() * r / (sigma * sigma);
+  Eigen::MatrixXd P_upd = P;
+  Eigen::VectorXd dx;
+  REQUIRE(normal_equations_update(P_upd, c0, A, b, &dx));
+  CHECK((dx - dx_ref).norm() < 1e-9 * dx_ref.norm());
+  CHECK((P_upd - P_ref).norm() < 1e-9 * P_ref.norm());
+  CHECK((P_upd - P_upd.transpose()).norm() == 0.0);
+  // A non-finite measurement is refused and P left as it was.
+  Eigen::VectorXd b_bad = b;
+  b_bad(3) = std::numeric_limits<double>::quiet_NaN();
+  Eigen::MatrixXd P_keep = P;
+  CHECK_FALSE(normal_equations_update(P_keep, c0, A, b_bad, &dx));
+  CHECK((P_keep - P).norm() == 0.0);
 }

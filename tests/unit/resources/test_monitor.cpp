@@ -92,6 +92,27 @@ TEST_CASE("virtual monitor: scaled estimator CPU + external load + stress, clamp
   CHECK_FALSE(m->stress_active());
 }
 
+TEST_CASE("virtual monitor: a frame takes the emulated board's time, stretched by the load of others") {
+  ResourceSettings s;
+  s.mode = Mode::Virtual;
+  s.cpu.freq_max_ghz = 1.0;
+  s.reference_freq_ghz = 2.0;  // the board is half as fast
+  s.external_load.points = {{0.0, 0.0}, {2.0, 50.0}, {4.0, 99.0}};
+  auto m = ResourceMonitor::create(s);
+  m->poll(kT0, 10000000);
+  CHECK(m->emulated_frame_wall_ns(10000000) == 20000000);  // 10 ms here = 20 ms there
+  m->poll(kT0 + 2100000000LL, 10000000);
+  CHECK(m->emulated_frame_wall_ns(10000000) == 40000000);  // half the core left to the estimator
+  m->poll(kT0 + 4100000000LL, 10000000);
+  CHECK(m->emulated_frame_wall_ns(10000000) == 400000000);  // load capped at 95 %: x 20
+  CHECK(m->emulated_frame_wall_ns(-5) == 0);
+
+  ResourceSettings scripted;
+  scripted.mode = Mode::Scripted;
+  scripted.cpu.freq_max_ghz = 1.0;
+  CHECK(ResourceMonitor::create(scripted)->emulated_frame_wall_ns(10000000) == 10000000);  // real timing
+}
+
 TEST_CASE("virtual monitor: deterministic for the same inputs") {
   ResourceSettings s;
   s.mode = Mode::Virtual;

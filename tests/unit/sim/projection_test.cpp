@@ -5,7 +5,7 @@
 #include <doctest/doctest.h>
 
 #include "crvios/host/calibration.hpp"
-#include "crvios/host/sim/camera_model.hpp"
+#include "crvios/host/error.hpp"
 #include "crvios/host/sim/renderer.hpp"
 #include "crvios/host/sim/scene.hpp"
 #include "sim_test_util.hpp"
@@ -15,6 +15,7 @@
 #include <cmath>
 
 using namespace crvios::sim;
+using crvios::common::CameraModel;
 
 namespace {
 
@@ -45,7 +46,7 @@ Setup make_setup() {
   T_w_b.linear() = R_w_b;
   T_w_b.translation() = p_w_b;
   s.T_w_c0 = T_w_b * s.calib.cameras[0].T_b_c;
-  const CameraModel cam0(s.calib.cameras[0]);
+  const CameraModel cam0 = camera_model(s.calib.cameras[0]);
   // Markers where image points (u, v) look at the wall x = 4.
   for (double u : {60.0, 250.0, 376.0, 520.0, 690.0})
     for (double v : {50.0, 240.0, 430.0}) {
@@ -85,14 +86,14 @@ TEST_CASE("a marker at a known 3D point is rendered where the calibrated project
   const double background = 0.3 * 255 * fx.base_gain;
   for (size_t cam = 0; cam < 2; ++cam) {
     const cv::Mat img = renderer.render(cam, 1.0, 0);
-    const CameraModel model(s.calib.cameras[cam]);
+    const CameraModel model = camera_model(s.calib.cameras[cam]);
     const Eigen::Isometry3d T_c_w = renderer.camera_pose(cam, 1.0).inverse();
     double worst = 0, sum2 = 0;
     int found = 0;
     for (const auto& m : s.markers) {
-      Eigen::Vector2d uv, c;
-      if (!model.project(T_c_w * m, uv)) continue;
-      if (uv.x() < 16 || uv.y() < 16 || uv.x() > img.cols - 17 || uv.y() > img.rows - 17) continue;
+      Eigen::Vector2d c;
+      const Eigen::Vector2d uv = model.project(T_c_w * m);  // NaN behind the camera: not in the image
+      if (!model.in_image(uv, 16)) continue;
       REQUIRE(centroid(img, uv, background + 5, c));
       const double e = (c - uv).norm();
       worst = std::max(worst, e);
@@ -112,7 +113,7 @@ TEST_CASE("stereo views of the markers satisfy the epipolar constraint of the ca
   const FrameRenderer renderer(s.scene, s.calib, s.traj, fx, 1);
   const double background = 0.3 * 255 * fx.base_gain + 5;
   const cv::Mat img0 = renderer.render(0, 1.0, 0), img1 = renderer.render(1, 1.0, 0);
-  const CameraModel cam0(s.calib.cameras[0]), cam1(s.calib.cameras[1]);
+  const CameraModel cam0 = camera_model(s.calib.cameras[0]), cam1 = camera_model(s.calib.cameras[1]);
   const Eigen::Isometry3d T_c1_c0 = s.calib.cameras[1].T_b_c.inverse() * s.calib.cameras[0].T_b_c;
   Eigen::Matrix3d tx;
   const Eigen::Vector3d t = T_c1_c0.translation();
@@ -123,10 +124,9 @@ TEST_CASE("stereo views of the markers satisfy the epipolar constraint of the ca
   double worst = 0;
   int pairs = 0;
   for (const auto& m : s.markers) {
-    Eigen::Vector2d g0, g1, c0, c1;
-    if (!cam0.project(T_c0_w * m, g0) || !cam1.project(T_c1_w * m, g1)) continue;
-    auto inside = [&](const Eigen::Vector2d& g) { return g.x() > 16 && g.y() > 16 && g.x() < 735 && g.y() < 463; };
-    if (!inside(g0) || !inside(g1)) continue;
+    Eigen::Vector2d c0, c1;
+    const Eigen::Vector2d g0 = cam0.project(T_c0_w * m), g1 = cam1.project(T_c1_w * m);
+    if (!cam0.in_image(g0, 16) || !cam1.in_image(g1, 16)) continue;
     // Centroids are measured in the images; only the search window comes
     // from the model.
     REQUIRE(centroid(img0, g0, background, c0));
@@ -143,17 +143,27 @@ TEST_CASE("stereo views of the markers satisfy the epipolar constraint of the ca
   CHECK(worst < 0.2);
 }
 
-TEST_CASE("camera model: undistort inverts distort over the whole EuRoC image") {
+// The renderer's rays come from unproject() at pixel corners half a pixel
+// outside the image too; the shared model must invert exactly there.
+TEST_CASE("the shared camera model of the built-in rig inverts its distortion over the whole image, borders included") {
   const crvios::Calibration calib = crvios::Calibration::euroc();
   for (const auto& cam : calib.cameras) {
-    const CameraModel model(cam);
+    const CameraModel model = camera_model(cam);
+    CHECK(model.width() == cam.width);
+    CHECK(model.fx() == cam.fx);
+    CHECK(model.distortion_model() == crvios::common::DistortionModel::Radtan);
     double worst = 0;
-    for (double u = 0; u <= 751; u += 75.1)
-      for (double v = 0; v <= 479; v += 47.9) {
-        Eigen::Vector2d back;
-        REQUIRE(model.project(model.unproject({u, v}), back));
+    for (double u = -0.5; u <= 751.5; u += 75.2)
+      for (double v = -0.5; v <= 479.5; v += 48.0) {
+        const Eigen::Vector2d back = model.project(model.unproject({u, v}));
         worst = std::max(worst, (back - Eigen::Vector2d(u, v)).norm());
       }
     CHECK(worst < 1e-6);
   }
+}
+
+TEST_CASE("a calibration the camera model refuses is an input error naming the camera") {
+  crvios::CameraCalibration cam = crvios::Calibration::euroc().cameras[1];
+  cam.distortion_coefficients.resize(3);
+  CHECK_THROWS_WITH_AS(camera_model(cam), doctest::Contains("cam1"), crvios::InputError);
 }

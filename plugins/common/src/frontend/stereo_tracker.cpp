@@ -52,6 +52,7 @@ void check_params(const TrackerParams& p) {
   need(std::isfinite(p.klt_epsilon) && p.klt_epsilon > 0, "klt_epsilon must be > 0");
   need(std::isfinite(p.stereo_epipolar_threshold_px) && p.stereo_epipolar_threshold_px > 0,
        "stereo_epipolar_threshold_px must be > 0");
+  need(std::isfinite(p.stereo_min_zncc) && p.stereo_min_zncc <= 1.0, "stereo_min_zncc must be <= 1");
   need(std::isfinite(p.ransac_threshold_px) && p.ransac_threshold_px > 0, "ransac_threshold_px must be > 0");
   need(p.ransac_confidence > 0 && p.ransac_confidence < 1, "ransac_confidence must be in (0, 1)");
   need(p.ransac_max_iterations >= 1, "ransac_max_iterations must be >= 1");
@@ -90,6 +91,7 @@ struct StereoTracker::Impl {
   std::vector<Track> tracks;
   std::vector<cv::Mat> pyr0, pyr1, prev_pyr0;
   cv::Mat scaled0, scaled1, matched1, normalized0;
+  cv::Mat patch_a, patch_b;  // zncc work
   cv::Mat left;  // the processed left image of this frame (may alias the caller's)
   double brightness_target = 0.0;  // left-image mean held by normalize_brightness
   BrightnessWork gain_work;
@@ -144,7 +146,7 @@ struct StereoTracker::Impl {
   // rest are seeded with the extrinsic rotation (a point at infinity).
   void stereo_match(const std::vector<cv::Point2f>& p0, const std::vector<Eigen::Vector2d>& n0,
                     std::vector<cv::Point2f>& q1, const std::vector<uint8_t>& has_guess,
-                    std::vector<Eigen::Vector2d>& n1, std::vector<uint8_t>& ok) {
+                    std::vector<Eigen::Vector2d>& n1, std::vector<uint8_t>& ok, bool fresh) {
     const size_t n = p0.size();
     q1.resize(n);
     for (size_t i = 0; i < n; ++i) {
@@ -184,6 +186,30 @@ struct StereoTracker::Impl {
       const double d = std::abs(l.dot(Eigen::Vector3d(n1[i].x(), n1[i].y(), 1.0))) / std::hypot(l.x(), l.y());
       if (!(d < stereo_threshold_n)) ok[i] = 0;
     }
+    // A corner the right camera does not see (EuRoC: hidden behind the
+    // drone's own frame at the bottom of cam1) still lets a cold KLT converge
+    // on some other structure along the epipolar line. Such a match then fails
+    // in the next frame, and the corner is found again and again in a cell
+    // that stays short of features: most tracks lived one frame. The
+    // appearance check rejects it at birth. Features matched in the last
+    // frame are not checked: their seed is their own verified disparity and
+    // the right two-point RANSAC checks them.
+    if (params.stereo_min_zncc > -1.0)
+      for (size_t i = 0; i < n; ++i)
+        if (ok[i] && !(i < has_guess.size() && has_guess[i] && !fresh))
+          if (!(zncc(pyr0[0], p0[i], pyr1[0], q1[i]) >= params.stereo_min_zncc)) ok[i] = 0;
+  }
+
+  // Zero-mean normalized cross-correlation of the KLT windows around a in
+  // img_a and b in img_b (bilinear sub-pixel sampling); -1 when a patch is flat.
+  double zncc(const cv::Mat& img_a, const cv::Point2f& a, const cv::Mat& img_b, const cv::Point2f& b) {
+    cv::getRectSubPix(img_a, win(), a, patch_a, CV_32F);
+    cv::getRectSubPix(img_b, win(), b, patch_b, CV_32F);
+    const cv::Scalar ma = cv::mean(patch_a), mb = cv::mean(patch_b);
+    patch_a -= ma;
+    patch_b -= mb;
+    const double den = std::sqrt(patch_a.dot(patch_a) * patch_b.dot(patch_b));
+    return den > 1e-9 ? patch_a.dot(patch_b) / den : -1.0;
   }
 
   void build_pyramids(const cv::Mat& img0, const cv::Mat& img1) {
@@ -269,7 +295,7 @@ struct StereoTracker::Impl {
         }
       }
       std::vector<Eigen::Vector2d> n0_alive = n0_cur;
-      stereo_match(p0, n0_alive, q1, has_guess, n1_cur, stereo_ok);
+      stereo_match(p0, n0_alive, q1, has_guess, n1_cur, stereo_ok, false);
     }
 
     // Two-point RANSAC on the left temporal matches and, where a feature is
@@ -433,7 +459,7 @@ struct StereoTracker::Impl {
     if (cam1) {
       std::vector<uint8_t> has_guess;
       disparity_prior(g, cand, n0, q1, has_guess);
-      stereo_match(cand, n0, q1, has_guess, n1, stereo_ok);
+      stereo_match(cand, n0, q1, has_guess, n1, stereo_ok, true);
     }
     int added = 0;
     for (size_t i = 0; i < cand.size(); ++i) {

@@ -135,6 +135,20 @@ class EurocDataset {
   /// false at the end. Throws InputError on an image of the wrong size.
   bool next(Event& out);
 
+  /// Like next(out), but with load_images false a frame event carries its
+  /// index, time and paths and no decoded image (Frame::images empty), so a
+  /// consumer that drops the frame never pays its PNG decode; load_images()
+  /// decodes it later. A frame already found undecodable is skipped.
+  bool next(Event& out, bool load_images);
+
+  /// Decodes the images of `frame` (as given by next(out, false): index
+  /// set). False when one cannot be decoded: counted and logged as next()
+  /// does, the frame skipped from then on, and `error` (if given) says why.
+  /// Throws InputError on an image of the wrong size. May run on another
+  /// thread than next(): the two share only the skip bookkeeping, which is
+  /// locked.
+  bool load_images(Frame& frame, std::string* error = nullptr);
+
   /// Back to the start of the stream. Skips already counted are not counted
   /// again.
   void rewind();

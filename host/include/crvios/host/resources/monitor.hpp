@@ -44,6 +44,17 @@ class ResourceMonitor {
 
   /// True while a stress window is active (for the run log).
   virtual bool stress_active() const = 0;
+
+  /// Wall time the monitored CPU needs for a frame that cost `frame_cpu_ns`
+  /// of estimator-thread CPU on this machine. Mode virtual: the emulated
+  /// board's time, frame_cpu_ns x scale / (1 - load/100), load = the
+  /// external load plus the stress load at the latest poll (capped at 95 %),
+  /// i.e. the estimator gets what the others leave of its core. The
+  /// real-time player holds the estimator thread (sleeping, no CPU) until
+  /// that time has passed, so frames are lost to lag as on the emulated
+  /// board, not as on this faster machine. Other modes: frame_cpu_ns (the
+  /// real machine is its own timing).
+  virtual int64_t emulated_frame_wall_ns(int64_t frame_cpu_ns) const { return frame_cpu_ns; }
 };
 
 }  // namespace crvios::resources

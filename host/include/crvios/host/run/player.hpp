@@ -44,6 +44,10 @@ struct SensorEvent {
   int64_t t_ns = 0;             ///< time of the event (both kinds)
   uint64_t frame_index = 0;     ///< Kind::Frame: index in the sequence
   std::vector<cv::Mat> images;  ///< Kind::Frame: CV_8UC1, one per camera
+  /// Kind::Frame: `images` not decoded yet. The player asks the source's
+  /// load_images() only for a frame it gives to the estimator, so a frame a
+  /// policy drops (or one lost to lag) costs no image decode.
+  bool images_deferred = false;
 };
 
 /// A time-ordered stream of sensor events.
@@ -54,13 +58,21 @@ class SensorSource {
   virtual bool next(SensorEvent& out) = 0;
   /// Frames the stream will deliver (for progress), 0 when unknown.
   virtual size_t frame_count() const { return 0; }
+  /// Decodes the images of a frame event with images_deferred into
+  /// event.images. Called on the estimator thread while next() may run on
+  /// the reader thread. False, with `error` set, when they cannot be had
+  /// (the frame is then logged as failed, not given to the estimator).
+  virtual bool load_images(SensorEvent& /*event*/, std::string& error) {
+    error = "the source defers images but cannot load them";
+    return false;
+  }
 };
 
 enum class FrameOutcome {
   Processed,  ///< given to the estimator, accepted
   Dropped,    ///< dropped by a policy
   Lost,       ///< real time: arrived while the queue was full
-  Failed,     ///< given to the estimator, which returned an error
+  Failed,     ///< given to the estimator, which returned an error, or its deferred images could not be loaded
 };
 const char* to_string(FrameOutcome outcome);
 /// "initializing", "ok", "degraded", "lost", "unknown(<n>)".

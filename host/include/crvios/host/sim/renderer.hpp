@@ -7,6 +7,8 @@
 #include "crvios/host/sim/scene.hpp"
 #include "crvios/host/sim/trajectory.hpp"
 
+#include <crvios/common/camera/camera_model.hpp>
+
 #include <Eigen/Geometry>
 #include <opencv2/core/mat.hpp>
 
@@ -14,6 +16,13 @@
 #include <vector>
 
 namespace crvios::sim {
+
+/// The camera model the estimator plugins use (plugins/common), for one
+/// calibrated camera: images are rendered through the very projection the
+/// estimators invert, not through a second implementation of it. Throws
+/// InputError naming the camera for a calibration the model refuses (e.g. a
+/// wrong number of distortion coefficients).
+common::CameraModel camera_model(const CameraCalibration& camera);
 
 /// Per-pixel unit bearings in the camera frame, and each pixel's angular
 /// size (rad; for the mipmap footprint).

@@ -52,6 +52,12 @@ struct TrackerParams {
   /// point, pixels of the processed image (converted to normalized units
   /// with the mean focal length of both cameras).
   double stereo_epipolar_threshold_px = 3.0;
+  /// Smallest zero-mean normalized cross-correlation between the left and
+  /// right KLT windows for the stereo match of a NEW feature (after the
+  /// right image's brightness matching); <= -1 disables the check. Rejects
+  /// corners the right camera does not see, which KLT otherwise "matches"
+  /// onto other structure along the epipolar line.
+  double stereo_min_zncc = 0.8;
   /// Largest Sampson distance to the two-point RANSAC model, pixels of the
   /// processed image.
   double ransac_threshold_px = 3.0;

@@ -22,7 +22,11 @@ struct TriangulationOptions {
   int max_iterations = 10;           ///< LM iterations (the MSCKF's Lambda)
   double min_depth = 0.1;            ///< m, in every observing camera
   double max_depth = 60.0;           ///< m, in the anchor camera
-  double max_rms_error = 3e-3;       ///< normalized units (about 1.4 px at f = 460)
+  /// RMS over observations of the 2D reprojection error, normalized units.
+  /// 6.5e-3 is 3 px at f = 460: with 1 px noise per axis a correct point has
+  /// an expected RMS of about sqrt(2 (m - 3) / m) px, i.e. 1.3 px for ten
+  /// observations, so a gate near 1.4 px would refuse a third of good points.
+  double max_rms_error = 6.5e-3;
   double min_parallax_rad = 0.0;     ///< largest angle between rays; 0 disables
   double convergence_step = 1e-7;    ///< stop when the parameter step is below this
 };
@@ -45,7 +49,7 @@ struct TriangulationResult {
   Eigen::Vector3d p_a = Eigen::Vector3d::Zero();    ///< point in the anchor camera
   Eigen::Vector3d inverse_depth = Eigen::Vector3d::Zero();  ///< alpha, beta, rho
   int iterations = 0;
-  double rms_error = 0.0;  ///< normalized units
+  double rms_error = 0.0;  ///< sqrt(sum of squared 2D errors / observations), normalized units
   bool ok() const { return status == TriangulationStatus::Ok; }
 };
 

@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# The CRVIOS experiment of issue 5 (the paper's Section V on our synthetic
+# sequences): msckf baseline vs CRVIOS on the same emulated board (i3-4010U,
+# Raspberry Pi 4B; offline player, resources mode virtual), and the
+# periodic-stress pair in the real-time player. Prints the table in the
+# paper's layout and the stress criteria, and plots the adaptation (Fig. 4-5).
+#
+#   scripts/experiment.sh [OUT_DIR] [SEQUENCE_DIR ...]
+#     OUT_DIR       default: runs/experiment
+#     SEQUENCE_DIR  EuRoC-format folders with ground truth, made by
+#                   `crvios sim --trajectory <real EuRoC ground truth>`;
+#                   default: ../data/sim/V1_02 and ../data/sim/V2_01 beside the repository
+#   CRVIOS=path/to/crvios overrides the executable (default build/bin/crvios).
+#   SKIP_STRESS=1 leaves the real-time stress runs out; SKIP_DONE=1 keeps runs
+#   whose summary.json says complete.
+#
+# The real-time runs take the sequence's duration each; their frame losses
+# depend on the machine being otherwise idle (2 cores: do not run builds
+# meanwhile).
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+out="${1:-$root/runs/experiment}"
+shift || true
+if [ "$#" -gt 0 ]; then
+  sequences=("$@")
+else
+  sequences=("$root/../data/sim/V1_02" "$root/../data/sim/V2_01")
+fi
+crvios="${CRVIOS:-$root/build/bin/crvios}"
+mkdir -p "$out"
+
+for p in msckf-baseline-i3 msckf-crvios-i3 msckf-baseline-rpi4 msckf-crvios-rpi4 msckf-baseline-stress \
+         msckf-crvios-stress; do
+  "$crvios" profile check "$root/profiles/$p.json" > /dev/null
+done
+
+run() {  # profile sequence_dir
+  local name
+  name="$1-$(basename "$2")"
+  if [ "${SKIP_DONE:-0}" = 1 ] && grep -q '"complete": true' "$out/$name/summary.json" 2> /dev/null; then
+    return
+  fi
+  echo "== $name"
+  "$crvios" run "$root/profiles/$1.json" --dataset "$2" --out "$out/$name" 2>&1 | tail -3
+}
+
+profiles=(msckf-baseline-i3 msckf-crvios-i3 msckf-baseline-rpi4 msckf-crvios-rpi4)
+[ "${SKIP_STRESS:-0}" = 1 ] || profiles+=(msckf-baseline-stress msckf-crvios-stress)
+for seq in "${sequences[@]}"; do
+  for p in "${profiles[@]}"; do run "$p" "$seq"; done
+done
+
+table() {  # board
+  local args=()
+  for seq in "${sequences[@]}"; do
+    local s
+    s=$(basename "$seq")
+    args+=("$s=$out/msckf-baseline-$1-$s,$out/msckf-crvios-$1-$s")
+  done
+  echo
+  echo "## $1 (msckf baseline vs CRVIOS)"
+  python3 "$root/scripts/crvios_table.py" --markdown "${args[@]}" ${2:-}
+}
+table i3
+table rpi4
+if [ "${SKIP_STRESS:-0}" != 1 ]; then
+  table stress --stress
+  for seq in "${sequences[@]}"; do
+    s=$(basename "$seq")
+    python3 "$root/scripts/plot_adaptation.py" "$out/msckf-crvios-stress-$s" \
+      --baseline "$out/msckf-baseline-stress-$s" --out "$out/adaptation-stress-$s.png" \
+      --title "msckf + CRVIOS, emulated i3-4010U, periodic stress, $s"
+  done
+fi
+for seq in "${sequences[@]}"; do
+  s=$(basename "$seq")
+  python3 "$root/scripts/plot_adaptation.py" "$out/msckf-crvios-i3-$s" --out "$out/adaptation-i3-$s.png" \
+    --title "msckf + CRVIOS, emulated i3-4010U, $s"
+done

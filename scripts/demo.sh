@@ -11,7 +11,7 @@ set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 out="${1:-$root/runs/demo}"
 "$root/scripts/setup.sh"
-crvios="$root/build/bin/crvios"
+crvios="${CRVIOS_BUILD_DIR:-$root/build}/bin/crvios"  # where setup.sh built it
 
 data="$out/sim-medium"
 if [ ! -f "$data/mav0/imu0/data.csv" ]; then

@@ -7,3 +7,12 @@ foreach(case run_default run_policy misspelled killed schema)
             ${PROJECT_SOURCE_DIR} ${CRVIOS_SHARED_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/${case})
   set_tests_properties(e2e.${case} PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+
+# `crvios sim`, `crvios eval` and `crvios run` on real data through the
+# command line (issue 3); the same skip rules.
+foreach(case micro_clean sim_gt eval_evo plot)
+  add_test(NAME e2e.sim_eval.${case}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e_sim_eval.py ${case} $<TARGET_FILE:crvios>
+            ${PROJECT_SOURCE_DIR} ${CRVIOS_SHARED_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sim_eval_${case})
+  set_tests_properties(e2e.sim_eval.${case} PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()

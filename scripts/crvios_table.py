@@ -97,7 +97,7 @@ def main():
         if args.stress:
             stress_dirs.append((name, base_dir, crvios_dir))
 
-    metrics = [("Trans. RMSE (m)", "ate_trans_rmse_m", 3), ("Rot. RMSE (deg)", "ate_rot_rmse_deg", 3),
+    metrics = [("Trans. RMSE (m)", "ate_trans_rmse_m", 4), ("Rot. RMSE (deg)", "ate_rot_rmse_deg", 3),
                ("CPU usage %", "cpu_usage_percent", 1), ("frames processed", "frames_processed", 0),
                ("frames lost to lag", "frames_lost_lag", 0)]
     sep = " | " if args.markdown else "  "

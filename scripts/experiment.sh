@@ -59,7 +59,7 @@ table() {  # board
   done
   echo
   echo "## $1 (msckf baseline vs CRVIOS)"
-  python3 "$root/scripts/crvios_table.py" --markdown "${args[@]}" ${2:-}
+  /usr/bin/python3 "$root/scripts/crvios_table.py" --markdown "${args[@]}" ${2:-}
 }
 table i3
 table rpi4
@@ -67,13 +67,13 @@ if [ "${SKIP_STRESS:-0}" != 1 ]; then
   table stress --stress
   for seq in "${sequences[@]}"; do
     s=$(basename "$seq")
-    python3 "$root/scripts/plot_adaptation.py" "$out/msckf-crvios-stress-$s" \
+    /usr/bin/python3 "$root/scripts/plot_adaptation.py" "$out/msckf-crvios-stress-$s" \
       --baseline "$out/msckf-baseline-stress-$s" --out "$out/adaptation-stress-$s.png" \
       --title "msckf + CRVIOS, emulated i3-4010U, periodic stress, $s"
   done
 fi
 for seq in "${sequences[@]}"; do
   s=$(basename "$seq")
-  python3 "$root/scripts/plot_adaptation.py" "$out/msckf-crvios-i3-$s" --out "$out/adaptation-i3-$s.png" \
+  /usr/bin/python3 "$root/scripts/plot_adaptation.py" "$out/msckf-crvios-i3-$s" --out "$out/adaptation-i3-$s.png" \
     --title "msckf + CRVIOS, emulated i3-4010U, $s"
 done

@@ -354,12 +354,20 @@ class PlayerLoop {
       ++stats_.drops_refused_initializing;
       record.reason = "drop refused while initializing (" + dropped_by + ")";
     }
+    std::string change_reasons;  // why the applied changes were asked for, for the run log
     for (size_t k = 0; k < p_.policies_.size(); ++k) {
       if (!answered[k]) continue;
+      bool changed = false;
       for (uint32_t c = 0; c < buffers_[k].change_count(); ++c)
-        if (apply_change("policy " + p_.policies_[k].id, buffers_[k].changes[c], &record.changes))
+        if (apply_change("policy " + p_.policies_[k].id, buffers_[k].changes[c], &record.changes)) {
           ++record.changes_applied;
+          changed = true;
+        }
+      if (changed)
+        change_reasons += (change_reasons.empty() ? "" : "; ") + p_.policies_[k].id + ": " + buffers_[k].reason();
     }
+    if (!drop && !change_reasons.empty())
+      record.reason += (record.reason.empty() ? "" : "; ") + change_reasons;
 
     int64_t cpu_ns = 0;
     // Images are decoded only now that the frame is to be processed, so that

@@ -196,5 +196,5 @@ TEST_CASE("benchmark: FAST + KLT on a whole rendered sequence (CRVIOS_TRACK_DATA
       }
     return false;
   });
-  MESSAGE(dir << ": " << st.str());
+  MESSAGE(std::string(dir) << ": " << st.str());
 }

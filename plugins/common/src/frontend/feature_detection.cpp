@@ -24,6 +24,8 @@ namespace {
 
 // FAST needs 3 pixels of context around a candidate.
 constexpr int kFastRadius = 3;
+// Highest per-cell FAST threshold the adaptation reaches.
+constexpr int kMaxAdaptiveThreshold = 120;
 
 struct Candidate {
   cv::Point2f p;
@@ -51,6 +53,9 @@ std::vector<cv::Point2f> detect_in_grid(const cv::Mat& img, const GridShape& gri
   const int budget = params.max_features - static_cast<int>(existing.size());
   if (budget <= 0) return {};
 
+  const bool adaptive = params.cell_thresholds != nullptr;
+  if (adaptive && params.cell_thresholds->size() != static_cast<size_t>(cells))
+    params.cell_thresholds->assign(static_cast<size_t>(cells), params.fast_threshold);
   std::vector<int> count(static_cast<size_t>(cells), 0);
   cv::Mat mask(img.rows, img.cols, CV_8U, cv::Scalar(255));
   for (const cv::Point2f& p : existing) {
@@ -83,7 +88,19 @@ std::vector<cv::Point2f> detect_in_grid(const cv::Mat& img, const GridShape& gri
             usable.push_back(k);
         }
       };
-      detect(params.fast_threshold);
+      const int threshold = adaptive ? (*params.cell_thresholds)[static_cast<size_t>(cell)] : params.fast_threshold;
+      detect(threshold);
+      if (adaptive) {
+        // Aim at a few times what the cell needs (room for the distance
+        // test); steps of 25 % up, back down as soon as it runs short.
+        int& t = (*params.cell_thresholds)[static_cast<size_t>(cell)];
+        const int found = static_cast<int>(usable.size());
+        if (found > 8 * need + 16)
+          t = std::min(kMaxAdaptiveThreshold, t + std::max(1, t / 4));
+        else if (found < 2 * need + 2)
+          t = std::max(params.fast_threshold, t - std::max(1, t / 4));
+        if (found < need && threshold > params.fast_threshold) detect(params.fast_threshold);
+      }
       if (count[static_cast<size_t>(cell)] + static_cast<int>(usable.size()) < params.min_per_cell &&
           params.fast_threshold > 1)
         detect(std::max(1, params.fast_threshold / 2));

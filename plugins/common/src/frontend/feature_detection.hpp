@@ -19,6 +19,14 @@ struct DetectionParams {
   int min_per_cell;
   int fast_threshold;
   int min_distance;
+  /// Per-cell FAST thresholds carried from frame to frame (size rows*cols,
+  /// resized and filled with fast_threshold when it does not fit), or null
+  /// for fast_threshold everywhere. A cell that yields far more corners than
+  /// it needs raises its threshold for the next frame, one that yields too
+  /// few lowers it back toward fast_threshold: FAST's cost grows with the
+  /// corners it finds (a texture-rich synthetic frame gives ~14000 at 15,
+  /// the real EuRoC frames ~1100), and only the strongest few are kept.
+  std::vector<int>* cell_thresholds = nullptr;
 };
 
 // New corners in the cells that hold fewer than ceil(max_features / cells)

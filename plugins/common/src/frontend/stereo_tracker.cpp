@@ -92,6 +92,7 @@ struct StereoTracker::Impl {
   std::vector<cv::Mat> pyr0, pyr1, prev_pyr0;
   cv::Mat scaled0, scaled1, matched1, normalized0;
   cv::Mat patch_a, patch_b;  // zncc work
+  std::vector<int> cell_thresholds;  // adaptive FAST thresholds, per grid cell
   cv::Mat left;  // the processed left image of this frame (may alias the caller's)
   double brightness_target = 0.0;  // left-image mean held by normalize_brightness
   BrightnessWork gain_work;
@@ -443,7 +444,8 @@ struct StereoTracker::Impl {
     std::vector<cv::Point2f> existing;
     existing.reserve(tracks.size());
     for (const Track& t : tracks) existing.push_back(t.p0);
-    DetectionParams dp{params.max_features, params.min_per_cell, params.fast_threshold, params.min_feature_distance};
+    DetectionParams dp{params.max_features, params.min_per_cell, params.fast_threshold, params.min_feature_distance,
+                       params.adaptive_fast_threshold ? &cell_thresholds : nullptr};
     const std::vector<cv::Point2f> cand = detect_in_grid(left, g, existing, dp);
     if (cand.empty()) return 0;
 
@@ -534,6 +536,7 @@ void StereoTracker::reset() {
   impl_->prev_pyr0.clear();
   impl_->have_prev = false;
   impl_->brightness_target = 0.0;
+  impl_->cell_thresholds.clear();
 }
 
 const std::vector<FeatureObservation>& StereoTracker::process(int64_t /*t_ns*/, const cv::Mat& img0,

@@ -43,7 +43,13 @@ struct TrackerParams {
   int grid_cols = 5;
   int min_per_cell = 3;      ///< a cell with fewer features after FAST at fast_threshold is
                              ///< re-detected at half the threshold (low texture, dim frames)
-  int fast_threshold = 10;   ///< FAST intensity threshold (S-MSCKF default)
+  int fast_threshold = 10;   ///< FAST intensity threshold (S-MSCKF default); the lowest one with
+                             ///< adaptive_fast_threshold
+  /// Per-cell FAST thresholds that rise where a cell yields far more corners
+  /// than it needs and fall back to fast_threshold where it yields too few
+  /// (see DetectionParams::cell_thresholds): detection cost stops growing
+  /// with the texture's corner density; the strongest corners are kept.
+  bool adaptive_fast_threshold = true;
   int klt_window = 15;       ///< KLT window side, pixels of the processed image (odd)
   int pyramid_levels = 3;    ///< KLT max pyramid level (levels 0..pyramid_levels)
   int klt_max_iterations = 30;

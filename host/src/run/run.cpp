@@ -83,8 +83,12 @@ json ate_json(const fs::path& gt_path, const fs::path& est_path) {
   json out;
   out["groundtruth"] = gt_path.string();
   try {
-    const eval::Trajectory gt = eval::read_trajectory(gt_path.string());
-    const eval::Trajectory est = eval::read_trajectory(est_path.string());
+    // Repeated stamps are kept, as `crvios eval` does: --groundtruth takes
+    // other tools' files, and an estimator may emit a pose twice.
+    eval::ReadOptions read_options;
+    read_options.allow_equal_times = true;
+    const eval::Trajectory gt = eval::read_trajectory(gt_path.string(), read_options);
+    const eval::Trajectory est = eval::read_trajectory(est_path.string(), read_options);
     const eval::AteResult ate = eval::compute_ate(gt, est, eval::Alignment::PosYaw);
     out["ate_alignment"] = "posyaw";
     out["ate_trans_rmse_m"] = ate.trans_rmse_m;

@@ -1,6 +1,6 @@
 # crvios_warnings(target): the project's warning set, -Werror with CRVIOS_WERROR.
 function(crvios_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local $<$<COMPILE_LANGUAGE:CXX>:-Wnon-virtual-dtor>)
   if(CRVIOS_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

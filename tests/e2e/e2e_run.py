@@ -8,33 +8,19 @@ material or an optional Python module is absent.
 import csv
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
 
-SKIP = 77
+from e2e_common import SKIP, BaseEnv, check, fail
 
 
-def fail(message):
-    print("FAIL: " + message)
-    sys.exit(1)
-
-
-def check(condition, message):
-    if not condition:
-        fail(message)
-    print("ok: " + message)
-
-
-class Env:
+class Env(BaseEnv):
     def __init__(self, argv):
-        self.crvios, self.source, shared, self.work = argv[2:6]
-        self.micro = os.path.join(shared, "euroc", "V1_01_micro")
-        self.gt = os.path.join(shared, "euroc", "groundtruth", "V1_01_easy.tum")
-        shutil.rmtree(self.work, ignore_errors=True)
-        os.makedirs(self.work)
+        super().__init__(argv)
+        self.micro = os.path.join(self.shared, "euroc", "V1_01_micro")
+        self.gt = os.path.join(self.shared, "euroc", "groundtruth", "V1_01_easy.tum")
 
     def need_data(self):
         if not os.path.isdir(os.path.join(self.micro, "mav0")):
@@ -46,11 +32,6 @@ class Env:
         with open(path, "w") as f:
             f.write(body if isinstance(body, str) else json.dumps(body, indent=2))
         return path
-
-    def run(self, *args, timeout=300):
-        p = subprocess.run([self.crvios, *args], capture_output=True, text=True, timeout=timeout)
-        print("$ crvios " + " ".join(args) + "\n-> exit %d\nstdout: %s\nstderr: %s" % (p.returncode, p.stdout, p.stderr))
-        return p
 
 
 def read_frames(path):

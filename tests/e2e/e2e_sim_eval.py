@@ -10,31 +10,17 @@ except the plot case (numpy + matplotlib, as scripts/plot_trajectory.py).
 import json
 import math
 import os
-import shutil
 import subprocess
 import sys
 
-SKIP = 77
+from e2e_common import SKIP, BaseEnv, check
 
 
-def fail(message):
-    print("FAIL: " + message)
-    sys.exit(1)
-
-
-def check(condition, message):
-    if not condition:
-        fail(message)
-    print("ok: " + message)
-
-
-class Env:
+class Env(BaseEnv):
     def __init__(self, argv):
-        self.crvios, self.source, shared, self.work = argv[2:6]
-        self.euroc = os.path.join(shared, "euroc")
+        super().__init__(argv)
+        self.euroc = os.path.join(self.shared, "euroc")
         self.micro = os.path.join(self.euroc, "V1_01_micro")
-        shutil.rmtree(self.work, ignore_errors=True)
-        os.makedirs(self.work)
 
     def need(self, *paths):
         for p in paths:
@@ -43,9 +29,7 @@ class Env:
                 sys.exit(SKIP)
 
     def run(self, *args, timeout=600):
-        p = subprocess.run([self.crvios, *args], capture_output=True, text=True, timeout=timeout)
-        print("$ crvios " + " ".join(args) + "\n-> exit %d\nstdout: %s\nstderr: %s" % (p.returncode, p.stdout[-3000:], p.stderr[-3000:]))
-        return p
+        return super().run(*args, timeout=timeout, tail=3000)
 
 
 def read_asl(path):

@@ -7,7 +7,10 @@ file(GLOB_RECURSE crvios_common_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE
 add_library(crvios_estimator_common STATIC ${crvios_common_sources})
 add_library(crvios::estimator_common ALIAS crvios_estimator_common)
 target_include_directories(crvios_estimator_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(crvios_estimator_common PUBLIC crvios::plugin_api Eigen3::Eigen ${OpenCV_LIBS} Ceres::ceres)
+# No Ceres here until code in it uses Ceres: linking it made every plugin
+# load glog/gflags, whose never-freed registries LeakSanitizer reports once
+# the host unloads the plugin.
+target_link_libraries(crvios_estimator_common PUBLIC crvios::plugin_api Eigen3::Eigen ${OpenCV_LIBS})
 set_target_properties(crvios_estimator_common PROPERTIES
   POSITION_INDEPENDENT_CODE ON
   C_VISIBILITY_PRESET hidden

@@ -10,6 +10,10 @@ logs (frames.csv): for each stress onset the time until chi is back under
 chi_T (first sample after the onset with chi < chi_T), frames lost to lag,
 and whether the run stayed finite and within 1 m ATE (no divergence).
 
+Pairs given with the same NAME (e.g. the same trajectory rendered with
+different seeds) are repeated runs: the table shows the median of each
+metric over them, and the change of the medians; --runs lists every pair.
+
 Change columns follow the paper: baseline - CRVIOS (positive = CRVIOS better
 or cheaper), and the relative change in percent of the baseline.
 """
@@ -18,6 +22,7 @@ import csv
 import json
 import math
 import os
+import statistics
 import sys
 
 
@@ -76,6 +81,9 @@ def stress_report(run_dir, chi_t_default=None):
             "chi_T": chi_t}
 
 
+KEYS = ["ate_trans_rmse_m", "ate_rot_rmse_deg", "cpu_usage_percent", "frames_processed", "frames_lost_lag"]
+
+
 def cell(x, digits):
     return "-" if x is None else f"{x:.{digits}f}"
 
@@ -85,17 +93,27 @@ def main():
     ap.add_argument("pairs", nargs="+", help="NAME=BASELINE_RUN,CRVIOS_RUN")
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--stress", action="store_true", help="add the periodic-stress criteria from frames.csv")
+    ap.add_argument("--runs", action="store_true", help="also list every pair's values")
     args = ap.parse_args()
-    rows = []
+    groups = {}  # name -> [(baseline summary, crvios summary)], in the order given
     stress_dirs = []
     for pair in args.pairs:
         if "=" not in pair or "," not in pair:
             sys.exit(f"crvios_table: expected NAME=BASELINE_RUN,CRVIOS_RUN, found {pair!r}")
         name, runs = pair.split("=", 1)
         base_dir, crvios_dir = runs.split(",", 1)
-        rows.append((name, summary(base_dir), summary(crvios_dir)))
+        groups.setdefault(name, []).append((summary(base_dir), summary(crvios_dir)))
         if args.stress:
             stress_dirs.append((name, base_dir, crvios_dir))
+
+    def median(runs, key):
+        vals = [r.get(key) for r in runs]
+        return None if any(v is None for v in vals) or not vals else statistics.median(vals)
+
+    rows = [(name + (f" (median of {len(p)})" if len(p) > 1 else ""), {k: median([b for b, _ in p], k) for k in KEYS},
+             {k: median([c for _, c in p], k) for k in KEYS}) for name, p in groups.items()]
+    if args.runs:
+        rows += [(f"{name} #{i + 1}", b, c) for name, p in groups.items() if len(p) > 1 for i, (b, c) in enumerate(p)]
 
     metrics = [("Trans. RMSE (m)", "ate_trans_rmse_m", 4), ("Rot. RMSE (deg)", "ate_rot_rmse_deg", 3),
                ("CPU usage %", "cpu_usage_percent", 1), ("frames processed", "frames_processed", 0),

@@ -2,30 +2,32 @@
 # The CRVIOS experiment of issue 5 (the paper's Section V on our synthetic
 # sequences): msckf baseline vs CRVIOS on the same emulated board (i3-4010U,
 # Raspberry Pi 4B; offline player, resources mode virtual), and the
-# periodic-stress pair in the real-time player. Prints the table in the
-# paper's layout and the stress criteria, and plots the adaptation (Fig. 4-5).
+# periodic-stress pair in the real-time player on the virtual clock. Prints
+# the table in the paper's layout and the stress criteria, and plots the
+# adaptation (Fig. 4-5).
 #
-#   scripts/experiment.sh [OUT_DIR] [SEQUENCE_DIR ...]
-#     OUT_DIR       default: runs/experiment
+#   scripts/experiment.sh OUT_DIR SEQUENCE_DIR...
 #     SEQUENCE_DIR  EuRoC-format folders with ground truth, made by
-#                   `crvios sim --trajectory <real EuRoC ground truth>`;
-#                   default: ../data/sim/V1_02 and ../data/sim/V2_01 beside the repository
+#                   `crvios sim --trajectory <real EuRoC ground truth> [--seed N]`.
+#                   Folders named NAME-sN (the same trajectory, seed N) are
+#                   repeated runs of NAME: the table shows their medians.
 #   CRVIOS=path/to/crvios overrides the executable (default build/bin/crvios).
-#   SKIP_STRESS=1 leaves the real-time stress runs out; SKIP_DONE=1 keeps runs
-#   whose summary.json says complete.
+#   SKIP_STRESS=1 leaves the stress runs out; SKIP_DONE=1 keeps runs whose
+#   summary.json says complete.
 #
-# The real-time runs take the sequence's duration each; their frame losses
-# depend on the machine being otherwise idle (2 cores: do not run builds
-# meanwhile).
+# Runs one at a time. Every number comes from CPU time (the process's, and
+# the estimator thread's per frame for the emulated board), which other load
+# on this machine inflates (shared caches, SMT siblings): run it idle.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-out="${1:-$root/runs/experiment}"
-shift || true
-if [ "$#" -gt 0 ]; then
-  sequences=("$@")
-else
-  sequences=("$root/../data/sim/V1_02" "$root/../data/sim/V2_01")
+if [ "$#" -lt 2 ]; then
+  echo "usage: scripts/experiment.sh OUT_DIR SEQUENCE_DIR..." >&2
+  echo "  e.g. build/bin/crvios sim --trajectory ../shared/data/euroc/groundtruth/V1_02_medium.csv --out sim/V1_02" >&2
+  exit 2
 fi
+out="$1"
+shift
+sequences=("$@")
 crvios="${CRVIOS:-$root/build/bin/crvios}"
 mkdir -p "$out"
 
@@ -55,7 +57,7 @@ table() {  # board
   for seq in "${sequences[@]}"; do
     local s
     s=$(basename "$seq")
-    args+=("$s=$out/msckf-baseline-$1-$s,$out/msckf-crvios-$1-$s")
+    args+=("${s%-s[0-9]*}=$out/msckf-baseline-$1-$s,$out/msckf-crvios-$1-$s")
   done
   echo
   echo "## $1 (msckf baseline vs CRVIOS)"

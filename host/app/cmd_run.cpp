@@ -29,8 +29,11 @@ int run_command(const RunArgs& args) {
   std::cout << "run folder: " << result.out_dir.string() << "\n"
             << "frames: " << s["frames_total"] << " total, " << s["frames_processed"] << " processed, "
             << s["frames_dropped_policy"] << " dropped by policies, " << s["frames_lost_lag"] << " lost to lag, "
-            << s["frames_skipped_dataset"] << " skipped (dataset)"
-            << (s["frames_skipped_dataset"].get<int64_t>() > 0 ? "; reasons in log.txt" : "") << "\n"
+            << s["frames_failed"] << " failed, " << s["frames_skipped_dataset"] << " skipped (dataset)"
+            << (s["frames_skipped_dataset"].get<int64_t>() + s["frames_failed"].get<int64_t>() > 0
+                    ? "; reasons in log.txt"
+                    : "")
+            << "\n"
             << "cpu: " << s["cpu_seconds"].get<double>() << " s for " << s["sequence_seconds"].get<double>()
             << " s of sequence (" << s["cpu_usage_percent"].get<double>() << " %), wall "
             << s["wall_seconds"].get<double>() << " s\n";

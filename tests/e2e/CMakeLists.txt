@@ -1,7 +1,7 @@
 # End-to-end tests of `crvios run` / `crvios profile check` on the shared
 # V1_01_micro (skipped visibly, exit 77, when it is absent). They use the
 # C example plugins (target c_examples) found in the build tree.
-foreach(case run_default run_policy misspelled killed schema)
+foreach(case run_default run_policy misspelled killed schema unreadable_png)
   add_test(NAME e2e.${case}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e_run.py ${case} $<TARGET_FILE:crvios>
             ${PROJECT_SOURCE_DIR} ${CRVIOS_SHARED_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/${case})

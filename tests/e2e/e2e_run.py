@@ -195,6 +195,44 @@ def case_killed(env):
         check(s["complete"] is False, "the partial summary.json parses and says it is partial")
 
 
+def case_unreadable_png(env):
+    """A frame whose PNG cannot be decoded is one failed frame, counted once."""
+    env.need_data()
+    data = os.path.join(env.work, "micro_bad_png")
+    src = os.path.join(env.micro, "mav0")
+    bad = None
+    for folder, _, files in os.walk(src):
+        dst = os.path.join(data, "mav0", os.path.relpath(folder, src))
+        os.makedirs(dst, exist_ok=True)
+        for name in sorted(files):
+            target = os.path.join(dst, name)
+            if bad is None and folder.endswith(os.path.join("cam1", "data")) and name.endswith(".png"):
+                bad = target  # the first cam1 image: garbage bytes
+                with open(target, "w") as f:
+                    f.write("this is not a PNG")
+            else:
+                os.symlink(os.path.join(folder, name), target)
+    check(bad is not None, "a cam1 PNG replaced by garbage")
+    out = os.path.join(env.work, "run_bad_png")
+    p = env.run("run", os.path.join(env.source, "profiles", "default.json"), "--dataset", data, "--out", out)
+    check(p.returncode == 0, "the run goes on past an unreadable PNG (exit %d)" % p.returncode)
+    s = json.load(open(os.path.join(out, "summary.json")))
+    check(s["frames_total"] == 95, "all 95 frames reach the player (%d)" % s["frames_total"])
+    check(s["frames_failed"] == 1, "the frame with the bad PNG failed (%d)" % s["frames_failed"])
+    check(s["frames_images_unreadable"] == 1, "and is the one unreadable image (%d)" % s["frames_images_unreadable"])
+    # V1_01_micro's own 4 cam1 rows past cam0's end are its only dataset skips.
+    check(s["frames_skipped_dataset"] == 4, "it is not also counted as a dataset skip (%d, the 4 unpaired rows)"
+          % s["frames_skipped_dataset"])
+    check(s["frames_processed"] + s["frames_dropped_policy"] + s["frames_lost_lag"] + s["frames_failed"]
+          == s["frames_total"], "frame counts add up")
+    _, rows = check_frames_csv(os.path.join(out, "frames.csv"), 95)
+    failed = [r for r in rows if r[2] == "failed"]
+    check(len(failed) == 1 and bad in failed[0][3], "frames.csv: the failed row names the file (%s)" % failed)
+    check("1 failed" in p.stdout, "the run's report says 1 failed")
+    log = open(os.path.join(out, "log.txt")).read()
+    check(bad in log, "log.txt names the unreadable file")
+
+
 def case_schema(env):
     try:
         import jsonschema
@@ -214,7 +252,7 @@ def case_schema(env):
 
 
 CASES = {"run_default": case_run_default, "run_policy": case_run_policy, "misspelled": case_misspelled,
-         "killed": case_killed, "schema": case_schema}
+         "killed": case_killed, "schema": case_schema, "unreadable_png": case_unreadable_png}
 
 if __name__ == "__main__":
     CASES[sys.argv[1]](Env(sys.argv))

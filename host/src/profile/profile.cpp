@@ -31,7 +31,7 @@ namespace {
 const std::vector<std::string> kTopKeys = {"$schema", "name",          "description", "estimator", "policies",
                                            "resources", "player",     "dataset",     "plugin_dirs", "output"};
 const std::vector<std::string> kPluginKeys = {"plugin", "params", "config"};
-const std::vector<std::string> kPlayerKeys = {"mode", "rate", "queue_size"};
+const std::vector<std::string> kPlayerKeys = {"mode", "rate", "queue_size", "clock"};
 const std::vector<std::string> kDatasetKeys = {"cameras"};
 const std::vector<std::string> kOutputKeys = {"progress"};
 
@@ -87,6 +87,8 @@ void parse_player(Checker& check, const json& j, PlayerSettings& out) {
     out.mode = *mode == "realtime" ? PlayerMode::Realtime : PlayerMode::Offline;
   if (auto rate = check.number(j, path, "rate", 0.0, 1000.0, /*min_exclusive=*/true)) out.rate = *rate;
   if (auto q = check.integer(j, path, "queue_size", 1, 10000)) out.queue_size = static_cast<size_t>(*q);
+  if (auto clock = check.choice(j, path, "clock", {"auto", "wall", "virtual"}))
+    out.clock = *clock == "wall" ? PlayerClock::Wall : *clock == "virtual" ? PlayerClock::Virtual : PlayerClock::Auto;
 }
 
 void parse_document(Checker& check, const json& j, const fs::path& base_dir, Profile& p) {
@@ -164,7 +166,10 @@ json Profile::resolved() const {
   out["resources"] = source.is_object() && source.contains("resources") ? source.at("resources") : json::object();
   out["player"] = {{"mode", player.mode == PlayerMode::Realtime ? "realtime" : "offline"},
                    {"rate", player.rate},
-                   {"queue_size", player.queue_size}};
+                   {"queue_size", player.queue_size},
+                   {"clock", player.clock == PlayerClock::Wall      ? "wall"
+                             : player.clock == PlayerClock::Virtual ? "virtual"
+                                                                    : "auto"}};
   out["dataset"] = {{"cameras", dataset.cameras}};
   out["plugin_dirs"] = json::array();
   for (const auto& d : plugin_dirs) out["plugin_dirs"].push_back(d.string());

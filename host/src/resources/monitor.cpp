@@ -46,7 +46,7 @@ class MonitorBase : public ResourceMonitor {
   explicit MonitorBase(const ResourceSettings& s)
       : settings_(s), measured_(measure_cpu_spec()), spec_(apply_override(measured_, s.cpu)) {
     period_ns_ = std::max<int64_t>(1, std::llround(s.sample_period_s * 1e9));
-    if (s.stress.enabled) {
+    if (s.stress.enabled && s.stress.method != "emulated") {
       // Stress loads the real machine's cores, whatever board is emulated.
       const long n = sysconf(_SC_NPROCESSORS_ONLN);
       stress_ = std::make_unique<StressLoad>(s.stress.method, s.stress.load_percent,
@@ -82,7 +82,7 @@ class MonitorBase : public ResourceMonitor {
     const double t_s = static_cast<double>(t_ns - *t0_ns_) * 1e-9;
     last_t_s_ = t_s;
     update_stress(t_s);
-    on_frame(std::max<int64_t>(0, frame_cpu_ns));
+    on_frame(t_s, std::max<int64_t>(0, frame_cpu_ns));
     if (t_ns < next_due_ns_) return std::nullopt;
     // The next sample is due at the next multiple of the period after t, so a
     // gap in the data does not produce a burst of samples.
@@ -100,9 +100,8 @@ class MonitorBase : public ResourceMonitor {
   bool stress_active() const override { return stress_window_; }
 
  protected:
-  virtual void on_frame(int64_t /*frame_cpu_ns*/) {}
+  virtual void on_frame(double /*t_s*/, int64_t /*frame_cpu_ns*/) {}
   virtual void measure(int64_t t_ns, double t_s, crvios_resource_sample& out) = 0;
-  double stress_load() const { return stress_window_ ? settings_.stress.load_percent : 0.0; }
   double last_t_s() const { return last_t_s_; }
 
   ResourceSettings settings_;
@@ -180,16 +179,18 @@ class ScriptedMonitor : public MonitorBase {
   ProcessUsage process_;
 };
 
-/// An emulated slower board: the estimator's CPU time per frame on this
-/// machine, scaled by reference_freq / emulated nu_max, summed over the
-/// sample interval (sequence time) plus the scripted external load plus the
-/// stress load during a stress window. Deterministic for the same inputs.
+/// An emulated slower board: chi is the busy fraction of the emulated core
+/// over the sample interval (sequence time), i.e. the estimator's CPU time
+/// on this machine scaled by reference_freq / (emulated nu_max x
+/// relative_ipc), plus the time-average of the others' load (the scripted
+/// external load and the stress load during a stress window) over the same
+/// interval. Deterministic for the same inputs.
 class VirtualMonitor : public MonitorBase {
  public:
   explicit VirtualMonitor(const ResourceSettings& s) : MonitorBase(s) {
     const double reference = s.reference_freq_ghz.value_or(measured_.freq_max_ghz);
     if (reference > 0 && spec_.freq_max_ghz > 0) {
-      scale_ = reference / spec_.freq_max_ghz;
+      scale_ = reference / (spec_.freq_max_ghz * s.relative_ipc);
     } else {
       std::cerr << "crvios: warning: resources mode virtual: the CPU clock is unknown; "
                    "set resources.virtual.reference_freq_ghz and resources.cpu.freq_max_ghz. Using scale 1\n";
@@ -198,26 +199,44 @@ class VirtualMonitor : public MonitorBase {
   double scale() const { return scale_; }
 
   int64_t emulated_frame_wall_ns(int64_t frame_cpu_ns) const override {
-    const double others = std::clamp(settings_.external_load.at(last_t_s()) + stress_load(), 0.0, 95.0);
+    const double others = std::clamp(others_load(last_t_s()), 0.0, 95.0);
     return std::llround(static_cast<double>(std::max<int64_t>(0, frame_cpu_ns)) * scale_ / (1.0 - others / 100.0));
   }
 
  protected:
-  void on_frame(int64_t frame_cpu_ns) override { cpu_ns_ += frame_cpu_ns; }
+  void on_frame(double t_s, int64_t frame_cpu_ns) override {
+    cpu_ns_ += frame_cpu_ns;
+    // The others' load integrated at the frame rate, so that a sample whose
+    // interval a stress window only partly covers reads the covered part,
+    // as /proc/stat would, and not all or nothing.
+    if (t_s > prev_t_s_) others_integral_ += others_load(prev_t_s_) * (t_s - prev_t_s_);
+    prev_t_s_ = std::max(prev_t_s_, t_s);
+  }
   void measure(int64_t t_ns, double t_s, crvios_resource_sample& out) override {
-    // The first sample covers no interval yet: only the load of others.
+    // The first sample covers no interval yet: only the load of others now.
     const int64_t elapsed = last_t_ns_ ? t_ns - *last_t_ns_ : 0;
+    const double elapsed_s = static_cast<double>(elapsed) * 1e-9;
     const double estimator =
         elapsed > 0 ? 100.0 * scale_ * static_cast<double>(cpu_ns_) / static_cast<double>(elapsed) : 0.0;
-    out.core_usage_percent = estimator + settings_.external_load.at(t_s) + stress_load();
+    const double others = elapsed > 0 ? others_integral_ / elapsed_s : others_load(t_s);
+    out.core_usage_percent = estimator + others;
     out.process_usage_percent = estimator;
     cpu_ns_ = 0;
+    others_integral_ = 0;
     last_t_ns_ = t_ns;
   }
 
  private:
+  /// The others' share of the emulated core at sequence time t_s, percent.
+  double others_load(double t_s) const {
+    const double stress = settings_.stress.enabled && settings_.stress.active_at(t_s) ? settings_.stress.load_percent : 0.0;
+    return settings_.external_load.at(t_s) + stress;
+  }
+
   double scale_ = 1.0;
   int64_t cpu_ns_ = 0;
+  double others_integral_ = 0;  ///< percent x seconds since the last sample
+  double prev_t_s_ = 0;
   std::optional<int64_t> last_t_ns_;
 };
 

@@ -152,10 +152,13 @@ ResourceSettings parse_resource_settings(const nlohmann::json& j, const std::str
     if (s.mode != Mode::Virtual)
       throw InputError(file + ": " + p + ": only used with \"mode\": \"virtual\" (mode is not virtual)");
     const json& v = j["virtual"];
-    r.only_keys(v, p, {"reference_freq_ghz", "external_load"});
+    r.only_keys(v, p, {"reference_freq_ghz", "relative_ipc", "external_load"});
     if (v.contains("reference_freq_ghz"))
       s.reference_freq_ghz =
           r.number(v["reference_freq_ghz"], p + "/reference_freq_ghz", 0.0, 10.0, true, "in (0, 10] GHz");
+    if (v.contains("relative_ipc"))
+      s.relative_ipc = r.number(v["relative_ipc"], p + "/relative_ipc", 0.0, 10.0, true,
+                                "in (0, 10] (the emulated core's work per clock cycle relative to this machine's)");
     if (v.contains("external_load")) s.external_load = r.table(v["external_load"], p + "/external_load", 0.0, 100.0, "in [0, 100] (percent)");
   }
 
@@ -176,7 +179,12 @@ ResourceSettings parse_resource_settings(const nlohmann::json& j, const std::str
     }
     if (st.contains("load_percent"))
       s.stress.load_percent = r.number(st["load_percent"], p + "/load_percent", 0.0, 100.0, true, "in (0, 100]");
-    if (st.contains("method")) s.stress.method = r.choice(st["method"], p + "/method", {"threads", "stress-ng"});
+    if (st.contains("method")) {
+      s.stress.method = r.choice(st["method"], p + "/method", {"threads", "stress-ng", "emulated"});
+      if (s.stress.method == "emulated" && s.mode != Mode::Virtual)
+        throw InputError(file + ": " + p + "/method: \"emulated\" loads only an emulated board and needs "
+                         "\"mode\": \"virtual\"; use \"threads\" or \"stress-ng\" to load this machine");
+    }
   }
   return s;
 }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <exception>
 #include <sstream>
 #include <thread>
@@ -234,6 +235,8 @@ class PlayerLoop {
           lost(item);
         } else if (item.event.kind == SensorEvent::Kind::Imu) {
           imu(item.event.imu);
+        } else if (virtual_realtime()) {
+          virtual_arrival(item);
         } else {
           frame(item.event);
         }
@@ -244,6 +247,48 @@ class PlayerLoop {
       queue.abort();
     }
   }
+
+  /// Virtual clock: frame `item` arrives at its sequence time / rate. The
+  /// frames accepted before it that have not started by then are the ones
+  /// waiting (FIFO, so their start times are known: each starts when the
+  /// estimator is free of the previous one). With queue_size of them waiting
+  /// the frame is lost, as push_frame_or_lose would lose it; else it starts
+  /// when the estimator is free and keeps it busy for the monitored CPU's
+  /// time for it.
+  void virtual_arrival(QueueItem& item) {
+    const int64_t t_ns = item.event.t_ns;
+    if (!virtual_started_) {
+      virtual_started_ = true;
+      virtual_origin_ns_ = t_ns;
+      virtual_free_ns_ = t_ns;
+    }
+    const int64_t arrival =
+        virtual_origin_ns_ + std::llround(static_cast<double>(t_ns - virtual_origin_ns_) / p_.config_.rate);
+    while (!virtual_starts_.empty() && virtual_starts_.front() <= arrival) virtual_starts_.pop_front();
+    if (virtual_starts_.size() >= p_.config_.queue_size) {
+      item.kind = QueueItem::Kind::Lost;
+      item.waiting = virtual_starts_.size();
+      virtual_now_ns_ = std::max(virtual_now_ns_, arrival);
+      lost(item);
+      return;
+    }
+    const int64_t start = std::max(arrival, virtual_free_ns_);
+    virtual_starts_.push_back(start);
+    stats_.max_lag_seconds = std::max(stats_.max_lag_seconds, static_cast<double>(start - arrival) * 1e-9);
+    virtual_now_ns_ = std::max(virtual_now_ns_, start);
+    virtual_busy_ns_ = 0;
+    frame(item.event);
+    virtual_free_ns_ = start + virtual_busy_ns_;
+    stats_.virtual_seconds = static_cast<double>(virtual_free_ns_ - virtual_origin_ns_) * 1e-9;
+  }
+
+  bool virtual_realtime() const {
+    return p_.config_.mode == profile::PlayerMode::Realtime && p_.config_.virtual_clock;
+  }
+
+  /// The time the monitor is polled at: the frame's sequence time, or on the
+  /// virtual clock the time the estimator handles it.
+  int64_t monitor_time(int64_t t_ns) const { return virtual_realtime() ? virtual_now_ns_ : t_ns; }
 
   void imu(const crvios_imu_sample& sample) {
     ++stats_.imu_samples;
@@ -266,7 +311,7 @@ class PlayerLoop {
 
   void after_frame(FrameRecord& record, int64_t t_ns, int64_t cpu_ns) {
     if (p_.monitor_ != nullptr) {
-      if (auto sample = p_.monitor_->poll(t_ns, cpu_ns)) {
+      if (auto sample = p_.monitor_->poll(monitor_time(t_ns), cpu_ns)) {
         has_resource_ = true;
         resource_ = *sample;
         for (const auto& policy : p_.policies_) {
@@ -405,12 +450,16 @@ class PlayerLoop {
       const int64_t cpu0 = thread_cpu_ns();
       const int32_t rc = p_.estimator_->add_frame(p_.estimator_, &frame);
       cpu_ns = thread_cpu_ns() - cpu0;
-      if (p_.config_.mode == profile::PlayerMode::Realtime && p_.monitor_ != nullptr) {
-        // An emulated slower board (resources mode virtual) takes longer for
-        // this frame than this machine did: wait out the difference, so that
-        // the queue fills and frames are lost as they would be there.
-        const int64_t board_ns = p_.monitor_->emulated_frame_wall_ns(cpu_ns);
-        if (board_ns > cpu_ns) std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(board_ns));
+      if (p_.config_.mode == profile::PlayerMode::Realtime) {
+        const int64_t board_ns = p_.monitor_ != nullptr ? p_.monitor_->emulated_frame_wall_ns(cpu_ns) : cpu_ns;
+        if (virtual_realtime()) {
+          virtual_busy_ns_ = board_ns;
+        } else if (board_ns > cpu_ns) {
+          // An emulated slower board (resources mode virtual) takes longer
+          // for this frame than this machine did: wait out the difference, so
+          // that the queue fills and frames are lost as they would be there.
+          std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(board_ns));
+        }
       }
       record.frame_cpu_ns = cpu_ns;
       last_frame_cpu_ns_ = cpu_ns;
@@ -469,6 +518,13 @@ class PlayerLoop {
   int64_t last_frame_cpu_ns_ = -1;
   bool has_resource_ = false;
   crvios_resource_sample resource_{};
+  // The virtual clock (PlayerConfig::virtual_clock), ns on the sequence's time base.
+  bool virtual_started_ = false;
+  int64_t virtual_origin_ns_ = 0;     ///< the first frame's time
+  int64_t virtual_free_ns_ = 0;       ///< when the estimator is done with its latest frame
+  int64_t virtual_now_ns_ = 0;        ///< the time of the event being handled
+  int64_t virtual_busy_ns_ = 0;       ///< the frame being handled keeps the estimator busy this long
+  std::deque<int64_t> virtual_starts_;  ///< start times of accepted frames, pruned at each arrival
   std::exception_ptr failure_;
 };
 
@@ -491,7 +547,7 @@ PlayerStats Player::run(SensorSource& source) {
         have_first = true;
       }
       last_t = event.t_ns;
-      if (config_.mode == profile::PlayerMode::Realtime) {
+      if (config_.mode == profile::PlayerMode::Realtime && !config_.virtual_clock) {
         const double offset_s = static_cast<double>(event.t_ns - first_t) * 1e-9 / config_.rate;
         std::this_thread::sleep_until(wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                        std::chrono::duration<double>(offset_s)));
@@ -502,7 +558,7 @@ PlayerStats Player::run(SensorSource& source) {
       event = SensorEvent{};
       if (item.event.kind == SensorEvent::Kind::Imu) {
         queue.push(std::move(item));
-      } else if (config_.mode == profile::PlayerMode::Realtime) {
+      } else if (config_.mode == profile::PlayerMode::Realtime && !config_.virtual_clock) {
         queue.push_frame_or_lose(std::move(item), config_.queue_size);
       } else if (!queue.push_frame_waiting(std::move(item), config_.queue_size)) {
         break;

@@ -138,6 +138,11 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["player_mode"] = profile.player.mode == profile::PlayerMode::Realtime ? "realtime" : "offline";
   summary["player_rate"] = profile.player.rate;
   summary["queue_size"] = profile.player.queue_size;
+  const bool virtual_clock =
+      profile.player.mode == profile::PlayerMode::Realtime &&
+      (profile.player.clock == profile::PlayerClock::Virtual ||
+       (profile.player.clock == profile::PlayerClock::Auto && profile.resources.mode == resources::Mode::Virtual));
+  if (profile.player.mode == profile::PlayerMode::Realtime) summary["player_clock"] = virtual_clock ? "virtual" : "wall";
 
   RunLog log(result.out_dir);
   for (const auto& w : data.warnings()) log.on_message("dataset: " + w);
@@ -152,6 +157,7 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   config.rate = profile.player.rate;
   config.queue_size = profile.player.queue_size;
   config.frame_rate_hz = data.camera_rate_hz();
+  config.virtual_clock = virtual_clock;
   Player player(plugins.estimator.raw(), profile.estimator.plugin, policies, monitor.get(), config, &observer);
 
   const int64_t cpu_start = process_cpu_ns();
@@ -170,7 +176,11 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["frames_dropped_policy"] = s.frames_dropped_policy;
   summary["frames_lost_lag"] = s.frames_lost_lag;
   summary["frames_failed"] = s.frames_failed;
-  summary["frames_skipped_dataset"] = skips.unpaired_frames + skips.unreadable_images + skips.missing_images;
+  // Each frame is counted once: a frame whose images cannot be decoded
+  // reached the player (decoding is deferred to it) and is one of
+  // frames_failed; frames_skipped_dataset are the frames that never reached it.
+  summary["frames_skipped_dataset"] = skips.unpaired_frames;
+  summary["frames_images_unreadable"] = skips.unreadable_images + skips.missing_images;
   summary["drops_refused_initializing"] = s.drops_refused_initializing;
   summary["imu_samples"] = s.imu_samples;
   summary["imu_refused"] = s.imu_refused;
@@ -184,6 +194,10 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["sequence_seconds"] = sequence_seconds;
   summary["frame_span_seconds"] = static_cast<double>(s.last_frame_t_ns - s.first_frame_t_ns) * 1e-9;
   summary["wall_seconds"] = s.wall_seconds;
+  if (virtual_clock) {
+    summary["virtual_seconds"] = s.virtual_seconds;
+    summary["max_lag_seconds"] = s.max_lag_seconds;
+  }
   summary["cpu_seconds"] = cpu_seconds;
   summary["cpu_usage_percent"] = sequence_seconds > 0 ? cpu_seconds / sequence_seconds * 100.0 : 0.0;
   summary["estimator_cpu_seconds"] = s.estimator_cpu_seconds;

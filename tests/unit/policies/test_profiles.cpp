@@ -1,5 +1,6 @@
-// The CRVIOS profiles carry the paper's S-MSCKF table for region_init and
-// valid parameters for the two online policies.
+// The CRVIOS profiles carry the paper's S-MSCKF table for region_init (its
+// Phi rescaled to msckf's feature budget) and valid parameters for the two
+// online policies.
 #include <doctest/doctest.h>
 
 #include <fstream>
@@ -51,7 +52,10 @@ TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in or
     double phi = 0, rows = 0;
     CHECK(a.has_change("frontend.max_features", &phi));
     CHECK(a.has_change("frontend.grid_rows", &rows));
-    CHECK(phi == 92);
+    // The paper's S-MSCKF Phi (4.61 per cell at 1.7 GHz) in msckf's units:
+    // x 150/80 (msckf's default budget over S-MSCKF's 4 per cell on 4 x 5),
+    // 8.64 per cell x 20 cells.
+    CHECK(phi == 173);
     CHECK(rows == 4);
   }
   for (const char* name : {"msckf-baseline-i3.json", "msckf-baseline-rpi4.json", "msckf-baseline-stress.json"})

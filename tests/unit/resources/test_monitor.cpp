@@ -80,13 +80,16 @@ TEST_CASE("virtual monitor: scaled estimator CPU + external load + stress, clamp
     }
   }
   REQUIRE(chi.size() == 6);
-  // 20 frames x 10 ms x scale 2 over 1 s = 40 %; the first sample covers no interval.
+  // 20 frames x 10 ms x scale 2 over 1 s = 40 %; the first sample covers no
+  // interval. A sample reads the others' load over the second it covers:
+  // the external load's step at 3 s shows at 4 s, the stress window [4, 5)
+  // at 5 s.
   CHECK(chi[0] == doctest::Approx(10.0));
   CHECK(chi[1] == doctest::Approx(50.0));
   CHECK(chi[2] == doctest::Approx(50.0));
-  CHECK(chi[3] == doctest::Approx(65.0));
-  CHECK(chi[4] == doctest::Approx(100.0));  // 40 + 25 + 50, clamped
-  CHECK(chi[5] == doctest::Approx(65.0));
+  CHECK(chi[3] == doctest::Approx(50.0));
+  CHECK(chi[4] == doctest::Approx(65.0));
+  CHECK(chi[5] == doctest::Approx(100.0));  // 40 + 25 + 50, clamped
   CHECK(proc[1] == doctest::Approx(40.0));
   CHECK(stress == std::vector<bool>{false, false, false, false, true, false});
   CHECK_FALSE(m->stress_active());
@@ -111,6 +114,29 @@ TEST_CASE("virtual monitor: a frame takes the emulated board's time, stretched b
   scripted.mode = Mode::Scripted;
   scripted.cpu.freq_max_ghz = 1.0;
   CHECK(ResourceMonitor::create(scripted)->emulated_frame_wall_ns(10000000) == 10000000);  // real timing
+}
+
+TEST_CASE("virtual monitor: a window covering part of a sample's interval counts for that part; relative IPC") {
+  ResourceSettings s;
+  s.mode = Mode::Virtual;
+  s.cpu.freq_max_ghz = 1.0;
+  s.reference_freq_ghz = 1.0;
+  s.relative_ipc = 0.5;  // the board does half the work per cycle: scale 2
+  s.stress.enabled = true;
+  s.stress.start_s = 1.5;
+  s.stress.duration_s = 1.0;
+  s.stress.load_percent = 80;
+  s.stress.method = "emulated";
+  auto m = ResourceMonitor::create(s);
+  std::vector<double> chi;
+  for (int k = 0; k < 100; ++k)  // 5 s, 5 ms per frame here = 10 ms there = 20 % at 20 Hz
+    if (auto sample = m->poll(kT0 + k * kFrameNs, 5000000)) chi.push_back(sample->core_usage_percent);
+  REQUIRE(chi.size() == 5);
+  CHECK(chi[1] == doctest::Approx(20.0));         // [0, 1]
+  CHECK(chi[2] == doctest::Approx(20.0 + 40.0));  // [1, 2]: stressed from 1.5
+  CHECK(chi[3] == doctest::Approx(20.0 + 40.0));  // [2, 3]: until 2.5
+  CHECK(chi[4] == doctest::Approx(20.0));
+  CHECK(m->emulated_frame_wall_ns(5000000) == 10000000);
 }
 
 TEST_CASE("virtual monitor: deterministic for the same inputs") {

@@ -31,6 +31,9 @@ TEST_CASE("CRVIOS profiles: emulated boards and stress") {
   CHECK(stress.stress.enabled);
   CHECK(stress.stress.active_at(16.0));
   CHECK_FALSE(stress.stress.active_at(24.0));
+  // The stress experiment loads the emulated board only, so it does not
+  // depend on this machine's other load.
+  CHECK(stress.stress.method == "emulated");
   CHECK(resources_of("msckf-crvios.json").mode == Mode::Proc);
   // Each baseline emulates the same board as its CRVIOS profile.
   CHECK(*resources_of("msckf-baseline-i3.json").cpu.freq_max_ghz == 1.7);

@@ -82,7 +82,12 @@ TEST_CASE("resources: errors name the file, the JSON path, what was expected and
   CHECK(error_of(R"({"stress": {"duration_s": 5, "period_s": 4}})").find("/resources/stress/period_s") !=
         std::string::npos);
   CHECK(error_of(R"({"stress": {"duration_s": 5, "method": "stressng"}})") ==
-        "p.json: /resources/stress/method: expected one of \"stress-ng\" | \"threads\", found string \"stressng\"");
+        "p.json: /resources/stress/method: expected one of \"emulated\" | \"stress-ng\" | \"threads\", found string \"stressng\"");
+  CHECK(error_of(R"({"stress": {"duration_s": 5, "method": "emulated"}})") ==
+        "p.json: /resources/stress/method: \"emulated\" loads only an emulated board and needs \"mode\": "
+        "\"virtual\"; use \"threads\" or \"stress-ng\" to load this machine");
+  CHECK(error_of(R"({"mode": "virtual", "virtual": {"relative_ipc": 0}})")
+            .find("/resources/virtual/relative_ipc: expected a number in (0, 10]") != std::string::npos);
   CHECK(error_of(R"([1])") == "p.json: /resources: expected an object, found array [1]");
 }
 

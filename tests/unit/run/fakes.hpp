@@ -185,7 +185,12 @@ class Monitor : public crvios::resources::ResourceMonitor {
     return s;
   }
   bool stress_active() const override { return polls.size() > 10; }
+  /// board_ns > 0: every processed frame takes the monitored CPU that long.
+  int64_t emulated_frame_wall_ns(int64_t frame_cpu_ns) const override {
+    return board_ns > 0 ? board_ns : frame_cpu_ns;
+  }
 
+  int64_t board_ns = 0;
   std::thread::id pinned_thread;
   std::vector<std::pair<int64_t, int64_t>> polls;
 
@@ -240,6 +245,33 @@ inline crvios_calibration calibration() {
   c.cameras[0].rate_hz = 20;
   return c;
 }
+
+/// A Source whose frames come with images_deferred; load_images fails for
+/// the frame indices in `unreadable` and records every call.
+class DeferredSource : public Source {
+ public:
+  using Source::Source;
+  bool next(crvios::run::SensorEvent& out) override {
+    if (!Source::next(out)) return false;
+    if (out.kind == crvios::run::SensorEvent::Kind::Frame) {
+      out.images.clear();
+      out.images_deferred = true;
+    }
+    return true;
+  }
+  bool load_images(crvios::run::SensorEvent& event, std::string& error) override {
+    loaded.push_back(event.frame_index);
+    if (unreadable.count(event.frame_index) != 0) {
+      error = "unreadable";
+      return false;
+    }
+    event.images = {cv::Mat(4, 8, CV_8UC1, cv::Scalar(7))};
+    event.images_deferred = false;
+    return true;
+  }
+  std::set<uint64_t> unreadable;
+  std::vector<uint64_t> loaded;  ///< frame indices load_images was called for
+};
 
 /// Owns C vtables made through the SDK glue.
 struct Instances {

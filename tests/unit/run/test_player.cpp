@@ -300,3 +300,60 @@ TEST_CASE("an observer exception stops the run and is rethrown") {
   CHECK_THROWS_WITH_AS(player.run(source), "disk full", std::runtime_error);
   CHECK(fakes::Estimator::last()->frame_times.size() < 1000);
 }
+
+TEST_CASE("deferred images are decoded only for frames to be processed") {
+  fakes::Instances inst("{}", {R"({"drop": [2, 5, 6]})"});
+  fakes::Recorder rec;
+  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, &rec);
+  fakes::DeferredSource source(10, kPeriod, 1);
+  source.unreadable = {8};
+  const auto stats = player.run(source);
+  CHECK(source.loaded == std::vector<uint64_t>{0, 1, 3, 4, 7, 8, 9});
+  CHECK(stats.frames_dropped_policy == 3);
+  CHECK(stats.frames_failed == 1);
+  CHECK(stats.frames_processed == 6);
+  CHECK(fakes::Estimator::last()->frame_times.size() == 6);
+  REQUIRE(rec.frames.size() == 10);
+  CHECK(rec.frames[8].outcome == FrameOutcome::Failed);
+  CHECK(rec.frames[8].reason == "images not loaded: unreadable");
+}
+
+TEST_CASE("real time on the virtual clock: losses follow the monitored CPU's frame time exactly") {
+  // Frames every 10 ms, each processed one occupies the estimator 25 ms,
+  // one may wait. Arrival a, start s, end e (ms): f0 0/0/25, f1 10/25/50,
+  // f2 20 lost (f1 waits), f3 30/50/75, f4 lost, f5 50/75/100, f6 and f7
+  // lost (f5 waits until 75), f8 80/100/125, f9 lost, f10 100/125/150, ...
+  fakes::Instances inst(R"({"sleep_ms": 1})", {"{}"});
+  fakes::Recorder rec;
+  fakes::Monitor monitor(1000);
+  monitor.board_ns = 25000000;
+  PlayerConfig config;
+  config.mode = crvios::profile::PlayerMode::Realtime;
+  config.queue_size = 1;
+  config.virtual_clock = true;
+  Player player(inst.estimator, "fake", inst.refs(), &monitor, config, &rec);
+  fakes::DeferredSource source(40, 10000000, 3);
+  const auto stats = player.run(source);
+  REQUIRE(rec.frames.size() == 40);
+  std::string outcomes;
+  for (const auto& f : rec.frames) outcomes += f.outcome == FrameOutcome::Processed ? 'P' : f.outcome == FrameOutcome::Lost ? 'L' : '?';
+  CHECK(outcomes.substr(0, 13) == "PPLPLPLLPLPLL");
+  // From f0 on a frame always waits, so frames start every 25 ms: at 0, 25,
+  // ..., 400 ms (the last one arrived at 390): 17 processed, each started at
+  // most 25 ms after it arrived, the last done at 425 ms.
+  CHECK(stats.frames_processed == 17);
+  CHECK(stats.frames_lost_lag == 23);
+  CHECK(stats.imu_samples == 120);  // IMU is never lost
+  CHECK(stats.max_lag_seconds == doctest::Approx(0.025).epsilon(1e-9));
+  CHECK(stats.virtual_seconds == doctest::Approx(0.425).epsilon(1e-9));
+  // Lost frames cost no image decode.
+  CHECK(source.loaded.size() == 17);
+  // The monitor is polled at virtual time (origin: f0's t, 1.0075 s): f1 at
+  // its start, 25 ms.
+  REQUIRE(monitor.polls.size() == 40);
+  CHECK(monitor.polls[1].first == 1007500000LL + 25000000);
+  CHECK(monitor.polls[2].first == 1007500000LL + 25000000);  // f2, lost at 20 ms, after f1 started
+  for (size_t i = 1; i < monitor.polls.size(); ++i) CHECK(monitor.polls[i].first >= monitor.polls[i - 1].first);
+  // Faster than real time: 0.4 s of sequence with 16 x 1 ms of sleeping.
+  CHECK(stats.wall_seconds < 0.35);
+}

@@ -25,11 +25,17 @@ struct PluginSection {
 };
 
 enum class PlayerMode { Offline, Realtime };
+/// What paces the real-time player: the wall clock, or a virtual clock on
+/// which each processed frame occupies the estimator for the monitored CPU's
+/// time for it (ResourceMonitor::emulated_frame_wall_ns). Auto: virtual when
+/// resources.mode is virtual, else wall.
+enum class PlayerClock { Auto, Wall, Virtual };
 
 struct PlayerSettings {
   PlayerMode mode = PlayerMode::Offline;
   double rate = 1.0;          ///< realtime: sensor time runs at rate x wall time
   std::size_t queue_size = 2; ///< realtime: frames waiting for the estimator before one is lost
+  PlayerClock clock = PlayerClock::Auto;  ///< realtime only
 };
 
 struct DatasetSettings {

@@ -49,7 +49,10 @@ struct StressSettings {
   double period_s = 0;
   double duration_s = 0;
   double load_percent = 100;
-  std::string method = "threads";  ///< "threads" (own busy threads) or "stress-ng"
+  /// "threads" (own busy threads), "stress-ng", or "emulated" (mode virtual
+  /// only: the load exists only on the emulated board, this machine is not
+  /// loaded, so the experiment does not depend on what else runs here).
+  std::string method = "threads";
   /// True while sequence time t_s lies inside a stress window.
   bool active_at(double t_s) const;
 };
@@ -61,6 +64,9 @@ struct ResourceSettings {
   CpuOverride cpu;
   TimeTable scripted;       ///< mode Scripted
   std::optional<double> reference_freq_ghz;  ///< mode Virtual
+  /// Mode Virtual: the emulated core's instructions per clock relative to this
+  /// machine's (e.g. about 0.5 for a Cortex-A72 against a current x86 core).
+  double relative_ipc = 1.0;
   TimeTable external_load;  ///< mode Virtual: load of other processes on the core, percent
   StressSettings stress;
 };

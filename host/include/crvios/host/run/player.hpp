@@ -123,6 +123,15 @@ struct PlayerConfig {
   double rate = 1.0;
   size_t queue_size = 2;
   double frame_rate_hz = 20.0;  ///< nominal camera rate, given to policies
+  /// Realtime only: pace by a virtual clock instead of the wall clock. Frames
+  /// arrive at their sequence time / rate; each processed frame keeps the
+  /// estimator busy for monitor->emulated_frame_wall_ns(its CPU time) (its
+  /// CPU time without a monitor); a frame arriving while queue_size frames
+  /// wait is lost, exactly as in wall-clock play, but the outcome depends
+  /// only on the frames' CPU times, not on what else this machine runs, and
+  /// the run takes as long as an offline one. The monitor is polled at
+  /// virtual time.
+  bool virtual_clock = false;
 };
 
 struct PlayerStats {
@@ -142,6 +151,10 @@ struct PlayerStats {
   int64_t first_frame_t_ns = 0;
   int64_t last_frame_t_ns = 0;
   double wall_seconds = 0;
+  /// Virtual clock: the largest delay from a frame's arrival to the start of
+  /// its processing, and when the estimator finished its last frame.
+  double max_lag_seconds = 0;
+  double virtual_seconds = 0;
   double estimator_cpu_seconds = 0;  ///< estimator thread CPU time (IMU, frames, policies, observer)
   bool pinned = false;               ///< the estimator thread was pinned
 };

@@ -1,0 +1,132 @@
+// The three policies address an estimator only through the canonical
+// parameter ids it declares, so a different estimator plugin (another id,
+// other ranges and defaults, extra parameters of its own) is adapted by the
+// same policies with no change to them.
+#include <doctest/doctest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <fstream>
+
+#include "agility_dropper.hpp"
+#include "delta_thresholds.hpp"
+#include "harness.hpp"
+#include "region_init.hpp"
+
+namespace {
+
+constexpr int64_t kFrameNs = 50000000;
+constexpr int64_t kImuNs = 5000000;
+
+/// A VIO backend that is not msckf: its own id, a wider feature range with
+/// another default, iterations capped at 8, and a parameter of its own.
+test::Estimator other_vio() {
+  test::Estimator e;
+  e.id = "other_vio";
+  e.params = {test::param("frontend.max_features", 30, 1000, 300, true, true),
+              test::param("frontend.grid_rows", 1, 8, 3, true, false),
+              test::param("frontend.grid_cols", 1, 8, 3, true, false),
+              test::param("backend.max_iterations", 1, 8, 8, true, true),
+              test::param("other.keyframe_parallax_px", 1, 50, 10, false, true)};
+  e.reset_values();
+  return e;
+}
+
+std::string msckf_table_for(const std::string& estimator_table) {
+  std::ifstream f(CRVIOS_POLICY_SOURCE_DIR "/region_init/paper_tables.json");
+  REQUIRE(f.good());
+  nlohmann::json all = nlohmann::json::parse(f);
+  nlohmann::json c;
+  c["tables"] = all["tables"];
+  c["table"] = estimator_table;
+  return c.dump();
+}
+
+}  // namespace
+
+TEST_CASE("another estimator with the canonical ids: initialized, dropped and adapted by the same policies") {
+  test::Estimator e = other_vio();
+
+  // region_init: a table is chosen by name (the estimator's id has none);
+  // the values land within this estimator's declared bounds.
+  crvios::policies::RegionInit region(test::config(msckf_table_for("msckf").c_str()));
+  test::Decision initial;
+  const crvios_policy_context ctx = e.context();
+  REQUIRE(region.on_start(ctx, initial.d) == CRVIOS_OK);
+  double rows = 0, cols = 0, phi = 0, lambda = 0;
+  REQUIRE(initial.has_change("frontend.grid_rows", &rows));
+  REQUIRE(initial.has_change("frontend.grid_cols", &cols));
+  REQUIRE(initial.has_change("frontend.max_features", &phi));
+  REQUIRE(initial.has_change("backend.max_iterations", &lambda));
+  CHECK(rows == 4);  // i3-4010U, R2: 3.75 -> 4, 4.75 -> 5, as for msckf
+  CHECK(cols == 5);
+  CHECK(phi == 92);  // the paper's S-MSCKF Phi: 4.61 per cell x 20 cells
+  CHECK(lambda == 3);
+  CHECK_FALSE(initial.has_change("other.keyframe_parallax_px"));
+  for (uint32_t i = 0; i < initial.d.change_count; ++i) e.value(initial.changes[i].id) = initial.changes[i].value;
+
+  // Without a table of its name and none chosen, start fails saying so.
+  {
+    nlohmann::json c = nlohmann::json::parse(msckf_table_for("msckf"));
+    c.erase("table");
+    crvios::policies::RegionInit unnamed(test::config(c.dump().c_str()));
+    test::Decision d;
+    CHECK(unnamed.on_start(ctx, d.d) != CRVIOS_OK);
+  }
+
+  // delta_thresholds: chi 30 % over chi_T reduces this estimator's Phi and
+  // Lambda within its bounds, then restores them to the region_init values.
+  crvios::policies::DeltaThresholds delta(test::config("{}"));
+  REQUIRE(delta.set_param("chi_threshold", 60) == CRVIOS_OK);
+  REQUIRE(delta.set_param("delta_0", 50) == CRVIOS_OK);  // no drops here
+  REQUIRE(delta.set_param("kappa_0_p", 2) == CRVIOS_OK);
+  test::Decision started;
+  const crvios_policy_context ctx2 = e.context();
+  REQUIRE(delta.on_start(ctx2, started.d) == CRVIOS_OK);
+  test::Host host;
+  REQUIRE(delta.on_resource(test::chi_sample(0, 90)) == CRVIOS_OK);
+  double min_phi = phi, min_lambda = lambda;
+  for (int k = 0; k < 40; ++k) {
+    test::Decision d;
+    REQUIRE(delta.on_decide(host.context(e, k * kFrameNs), d.d) == CRVIOS_OK);
+    CHECK(d.d.drop == 0);
+    CHECK_FALSE(d.has_change("other.keyframe_parallax_px"));
+    host.finish(e, d, k * kFrameNs);
+    min_phi = std::min(min_phi, e.value("frontend.max_features"));
+    min_lambda = std::min(min_lambda, e.value("backend.max_iterations"));
+  }
+  // The floor is max(min_fraction x initial = 27.6, this estimator's declared minimum 30).
+  CHECK(min_phi == 30);
+  CHECK(min_lambda == 1);
+  REQUIRE(delta.on_resource(test::chi_sample(2 * 1000000000LL, 10)) == CRVIOS_OK);
+  for (int k = 40; k < 80; ++k) {
+    test::Decision d;
+    REQUIRE(delta.on_decide(host.context(e, k * kFrameNs), d.d) == CRVIOS_OK);
+    host.finish(e, d, k * kFrameNs);
+  }
+  CHECK(e.value("frontend.max_features") == phi);
+  CHECK(e.value("backend.max_iterations") == lambda);
+  CHECK(e.value("other.keyframe_parallax_px") == 10);
+
+  // agility_dropper: gentle motion drops frames of this estimator too.
+  crvios::policies::AgilityDropper agility(test::config("{}"));
+  REQUIRE(agility.set_param("kappa_0_f", 0) == CRVIOS_OK);
+  test::Decision a0;
+  const crvios_policy_context ctx3 = e.context();
+  REQUIRE(agility.on_start(ctx3, a0.d) == CRVIOS_OK);
+  test::Host h2;
+  int dropped = 0;
+  for (int k = 0; k < 400; ++k) {
+    for (int i = 0; i < 10; ++i) {
+      const int64_t t = k * kFrameNs + i * kImuNs;
+      REQUIRE(agility.on_imu(test::imu(t, 0, 0, 0.01, 0, 0, 9.81)) == CRVIOS_OK);
+    }
+    test::Decision d;
+    REQUIRE(agility.on_decide(h2.context(e, k * kFrameNs), d.d) == CRVIOS_OK);
+    const crvios_frame_outcome o = h2.finish(e, d, k * kFrameNs);
+    REQUIRE(agility.on_frame_done(o) == CRVIOS_OK);
+    dropped += d.d.drop ? 1 : 0;
+  }
+  CHECK(dropped > 100);
+}

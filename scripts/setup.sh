@@ -10,7 +10,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 packages=(build-essential cmake ninja-build pkg-config
   libeigen3-dev libopencv-dev libceres-dev libsuitesparse-dev
   libboost-dev libboost-filesystem-dev nlohmann-json3-dev doctest-dev
-  libcli11-dev libyaml-cpp-dev python3 python3-numpy python3-matplotlib python3-jsonschema stress-ng)
+  libcli11-dev libyaml-cpp-dev ccache python3 python3-numpy python3-matplotlib python3-jsonschema stress-ng)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -27,5 +27,14 @@ fi
 build="${CRVIOS_BUILD_DIR:-$root/build}"
 generator=()
 [ -f "$build/CMakeCache.txt" ] || generator=(-G Ninja)
-cmake -S "$root" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+# With ccache, a second clone on the same machine (CI after a developer's
+# session) or a branch switch recompiles only what changed: paths are hashed
+# relative to the source tree, so clones in other folders share the cache.
+# On a new machine the cache is cold and this costs nothing measurable.
+launcher=()
+if command -v ccache > /dev/null; then
+  export CCACHE_BASEDIR="$root" CCACHE_NOHASHDIR=1
+  launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+fi
+cmake -S "$root" -B "$build" "${generator[@]}" "${launcher[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
 cmake --build "$build" -j "$(nproc)"

@@ -47,6 +47,7 @@ if(CRVIOS_BUILD_TESTS)
 endif()
 
 add_subdirectory(plugin_api)
+add_subdirectory(libs/core)
 add_subdirectory(plugins)
 add_subdirectory(policies)
 add_subdirectory(host)

@@ -3,7 +3,7 @@
 # others. A module that uses other modules names them in
 # src/<module>/module.cmake:  set(CRVIOS_MODULE_DEPS dataset plugin_host)
 # Public headers live in include/crvios/host/. crvios_host links them all.
-set(CRVIOS_HOST_COMMON_LIBS crvios::plugin_api Eigen3::Eigen nlohmann_json::nlohmann_json
+set(CRVIOS_HOST_COMMON_LIBS crvios::plugin_api crvios::core Eigen3::Eigen nlohmann_json::nlohmann_json
   ${OpenCV_LIBS} yaml-cpp Boost::filesystem Threads::Threads ${CMAKE_DL_LIBS})
 set(CRVIOS_HOST_DEFINITIONS
   CRVIOS_VERSION="${PROJECT_VERSION}"
@@ -48,5 +48,8 @@ set(CRVIOS_HOST_MODULES ${CRVIOS_HOST_MODULES} PARENT_SCOPE)
 file(GLOB CRVIOS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/app/*.cpp)
 add_executable(crvios ${CRVIOS_CLI_SOURCES})
 target_link_libraries(crvios PRIVATE crvios_host CLI11::CLI11)
+# Only for app/cmd_bench.cpp, which still replays msckf's front-end for its
+# stage timings; goes away once bench reads them through the ABI.
+target_link_libraries(crvios PRIVATE crvios::estimator_common)
 crvios_warnings(crvios)
 install(TARGETS crvios RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -17,7 +17,7 @@
 //     process CPU seconds per sequence second and frames lost to lag.
 // Everything lands in --out (default runs/bench-<profile>-<UTC time>):
 // one run folder per run and bench.json with every number printed.
-#include <crvios/common/camera/camera_model.hpp>
+#include <crvios/core/camera/camera_model.hpp>
 #include <crvios/common/frontend/stereo_tracker.hpp>
 #include <crvios/common/imu/propagation.hpp>
 
@@ -146,12 +146,12 @@ std::map<std::string, std::vector<double>> frontend_stages(const crvios::profile
   oo.cameras = profile.dataset.cameras;
   crvios::dataset::EurocDataset data = crvios::dataset::EurocDataset::open(dataset.string(), oo);
   const crvios_calibration abi = data.calibration().to_abi();
-  const crvios::common::CameraModel cam0 = crvios::common::CameraModel::from_abi(abi.cameras[0]);
-  std::optional<crvios::common::CameraModel> cam1;
+  const crvios::core::CameraModel cam0 = crvios::core::CameraModel::from_abi(abi.cameras[0]);
+  std::optional<crvios::core::CameraModel> cam1;
   Eigen::Isometry3d T_c1_c0 = Eigen::Isometry3d::Identity();
   const Eigen::Isometry3d T_i_c0 = data.calibration().T_i_c(0);
   if (abi.camera_count >= 2) {
-    cam1 = crvios::common::CameraModel::from_abi(abi.cameras[1]);
+    cam1 = crvios::core::CameraModel::from_abi(abi.cameras[1]);
     T_c1_c0 = data.calibration().T_i_c(1).inverse() * T_i_c0;
   }
   crvios::common::TrackerParams tp;

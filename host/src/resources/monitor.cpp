@@ -5,32 +5,33 @@
 
 #include <pthread.h>
 #include <sched.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <iostream>
 
 #include "crvios/host/resources/procfs.hpp"
 #include "stress.hpp"
 
+#include <crvios/core/time/cpu_clock.hpp>
+
 namespace crvios::resources {
 
 namespace {
 
-int64_t clock_ns(clockid_t id) {
-  timespec ts{};
-  clock_gettime(id, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+int64_t monotonic_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
 }
 
 /// The process's own CPU time over wall time, between two calls of sample().
 class ProcessUsage {
  public:
-  ProcessUsage() : cpu_(clock_ns(CLOCK_PROCESS_CPUTIME_ID)), wall_(clock_ns(CLOCK_MONOTONIC)) {}
+  ProcessUsage() : cpu_(core::process_cpu_ns()), wall_(monotonic_ns()) {}
   double sample() {
-    const int64_t cpu = clock_ns(CLOCK_PROCESS_CPUTIME_ID), wall = clock_ns(CLOCK_MONOTONIC);
+    const int64_t cpu = core::process_cpu_ns(), wall = monotonic_ns();
     const double pct = wall > wall_ ? 100.0 * static_cast<double>(cpu - cpu_) / static_cast<double>(wall - wall_) : 0.0;
     cpu_ = cpu;
     wall_ = wall;

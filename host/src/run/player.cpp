@@ -1,7 +1,5 @@
 #include "crvios/host/run/player.hpp"
 
-#include <time.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,18 +11,15 @@
 #include "crvios/host/error.hpp"
 #include "run/event_queue.hpp"
 
+#include <crvios/core/time/cpu_clock.hpp>
+
 namespace crvios::run {
 
 using detail::EventQueue;
 using detail::QueueItem;
+using core::thread_cpu_ns;
 
 namespace {
-
-int64_t clock_ns(clockid_t clock) {
-  timespec ts{};
-  clock_gettime(clock, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
-}
 
 std::string number_text(double x) {
   std::ostringstream s;
@@ -92,9 +87,6 @@ struct DecisionBuffers {
 };
 
 }  // namespace
-
-int64_t thread_cpu_ns() { return clock_ns(CLOCK_THREAD_CPUTIME_ID); }
-int64_t process_cpu_ns() { return clock_ns(CLOCK_PROCESS_CPUTIME_ID); }
 
 const char* to_string(FrameOutcome outcome) {
   switch (outcome) {

@@ -14,10 +14,13 @@
 #include "crvios/host/run/run_log.hpp"
 #include "run/euroc_source.hpp"
 
+#include <crvios/core/time/cpu_clock.hpp>
+
 namespace crvios::run {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using core::process_cpu_ns;
 
 fs::path default_run_dir(const std::string& profile_name) {
   const std::time_t now = std::time(nullptr);

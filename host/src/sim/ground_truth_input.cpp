@@ -69,8 +69,8 @@ GroundTruthInput read_ground_truth_input(const std::string& path) {
   return out;
 }
 
-Trajectory fit_ground_truth(const GroundTruthInput& input, const FitOptions& options, FitReport* report) {
-  return fit_trajectory(input.times_s(), input.p_w_b, input.q_w_b, options, report);
+core::Trajectory fit_ground_truth(const GroundTruthInput& input, const core::FitOptions& options, core::FitReport* report) {
+  return core::fit_trajectory(input.times_s(), input.p_w_b, input.q_w_b, options, report);
 }
 
 }  // namespace crvios::sim

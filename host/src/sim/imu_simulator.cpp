@@ -6,7 +6,7 @@
 
 namespace crvios::sim {
 
-void ideal_imu(const BodyState& s, const ImuCalibration& imu, Eigen::Vector3d& gyro_i, Eigen::Vector3d& accel_i) {
+void ideal_imu(const core::BodyState& s, const ImuCalibration& imu, Eigen::Vector3d& gyro_i, Eigen::Vector3d& accel_i) {
   const Eigen::Matrix3d R_w_b = s.q_w_b.toRotationMatrix();
   const Eigen::Matrix3d R_b_i = imu.T_b_i.linear();
   const Eigen::Vector3d r = imu.T_b_i.translation();
@@ -18,7 +18,7 @@ void ideal_imu(const BodyState& s, const ImuCalibration& imu, Eigen::Vector3d& g
   accel_i = R_w_i.transpose() * (a_w_i - g_w);
 }
 
-std::vector<ImuRecord> simulate_imu(const Trajectory& trajectory, const ImuCalibration& imu,
+std::vector<ImuRecord> simulate_imu(const core::Trajectory& trajectory, const ImuCalibration& imu,
                                     const std::vector<int64_t>& t_ns, int64_t origin_ns,
                                     const ImuNoiseOptions& noise) {
   const double dt = 1.0 / imu.rate_hz;

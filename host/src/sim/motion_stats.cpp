@@ -25,7 +25,7 @@ Distribution distribution(std::vector<double> v) {
 
 }  // namespace
 
-MotionStats measure_motion(const Trajectory& trajectory, double t0, double t1, double dt) {
+MotionStats measure_motion(const core::Trajectory& trajectory, double t0, double t1, double dt) {
   MotionStats out;
   out.duration_s = t1 - t0;
   std::vector<double> speed, rate, accel;
@@ -34,7 +34,7 @@ MotionStats measure_motion(const Trajectory& trajectory, double t0, double t1, d
   const auto n = static_cast<size_t>(std::floor((t1 - t0) / dt + 1e-9));
   for (size_t k = 0; k <= n; ++k) {
     const double t = t0 + static_cast<double>(k) * dt;
-    const BodyState s = trajectory.state(t);
+    const core::BodyState s = trajectory.state(t);
     speed.push_back(s.v_w_b.norm());
     rate.push_back(s.omega_b.norm());
     accel.push_back(s.a_w_b.norm());

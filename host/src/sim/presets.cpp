@@ -148,14 +148,14 @@ double bisect(F measure, double target, double lo, double hi) {
 
 }  // namespace
 
-Trajectory make_preset_trajectory(Preset preset, double duration_s, double stationary_s,
+core::Trajectory make_preset_trajectory(Preset preset, double duration_s, double stationary_s,
                                   const Eigen::AlignedBox3d& flight_volume, const Eigen::Isometry3d& T_b_c0,
                                   uint64_t seed, MotionStats* stats) {
   return make_procedural_trajectory(preset_targets(preset), duration_s, stationary_s, flight_volume, T_b_c0, seed,
                                     stats);
 }
 
-Trajectory make_procedural_trajectory(const PresetTargets& target, double duration_s, double stationary_s,
+core::Trajectory make_procedural_trajectory(const PresetTargets& target, double duration_s, double stationary_s,
                                       const Eigen::AlignedBox3d& flight_volume, const Eigen::Isometry3d& T_b_c0,
                                       uint64_t seed, MotionStats* stats) {
   if (!(duration_s > 0)) throw InputError("--duration must be > 0 s");
@@ -169,21 +169,21 @@ Trajectory make_procedural_trajectory(const PresetTargets& target, double durati
   const double t_end = total;
 
   auto make_position = [&](double step) {
-    return UniformBSpline<3>(0.0, h, position_controls(d, rest, n, step, flight_volume));
+    return core::UniformBSpline<3>(0.0, h, position_controls(d, rest, n, step, flight_volume));
   };
   auto make_rotation = [&](double amplitude) {
     std::vector<Eigen::Quaterniond> q = rotation_controls(d, rest, n, amplitude, T_b_c0);
-    return UniformBSpline<4>(0.0, h, continuous_quaternions(q));
+    return core::UniformBSpline<4>(0.0, h, core::continuous_quaternions(q));
   };
-  const UniformBSpline<4> still = make_rotation(0.0);
+  const core::UniformBSpline<4> still = make_rotation(0.0);
   const double step = bisect(
-      [&](double s) { return measure_motion(Trajectory(make_position(s), still), 0, t_end, 0.02).speed.mean; },
+      [&](double s) { return measure_motion(core::Trajectory(make_position(s), still), 0, t_end, 0.02).speed.mean; },
       target.speed_mean, 0.0, 4.0 * h * target.speed_mean + 1.0);
-  const UniformBSpline<3> position = make_position(step);
+  const core::UniformBSpline<3> position = make_position(step);
   const double amplitude = bisect(
-      [&](double a) { return measure_motion(Trajectory(position, make_rotation(a)), 0, t_end, 0.02).angular_rate.mean; },
+      [&](double a) { return measure_motion(core::Trajectory(position, make_rotation(a)), 0, t_end, 0.02).angular_rate.mean; },
       target.angular_rate_mean, 0.0, 10.0);
-  Trajectory trajectory(position, make_rotation(amplitude));
+  core::Trajectory trajectory(position, make_rotation(amplitude));
   if (stats) *stats = measure_motion(trajectory, 0, t_end, 0.005);
   return trajectory;
 }

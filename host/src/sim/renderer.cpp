@@ -9,12 +9,12 @@
 
 namespace crvios::sim {
 
-common::CameraModel camera_model(const CameraCalibration& camera) {
-  const common::DistortionModel model = camera.distortion == Distortion::Radtan        ? common::DistortionModel::Radtan
-                                        : camera.distortion == Distortion::Equidistant ? common::DistortionModel::Equidistant
-                                                                                       : common::DistortionModel::None;
+core::CameraModel camera_model(const CameraCalibration& camera) {
+  const core::DistortionModel model = camera.distortion == Distortion::Radtan        ? core::DistortionModel::Radtan
+                                        : camera.distortion == Distortion::Equidistant ? core::DistortionModel::Equidistant
+                                                                                       : core::DistortionModel::None;
   try {
-    return common::CameraModel(camera.width, camera.height, camera.fx, camera.fy, camera.cx, camera.cy, model,
+    return core::CameraModel(camera.width, camera.height, camera.fx, camera.fy, camera.cx, camera.cy, model,
                                camera.distortion_coefficients);
   } catch (const std::invalid_argument& e) {
     throw InputError("calibration of " + (camera.name.empty() ? std::string("a camera") : camera.name) + ": " +
@@ -23,7 +23,7 @@ common::CameraModel camera_model(const CameraCalibration& camera) {
 }
 
 CameraRays::CameraRays(const CameraCalibration& camera) : width(camera.width), height(camera.height) {
-  const common::CameraModel model = camera_model(camera);
+  const core::CameraModel model = camera_model(camera);
   // unproject() gives the ray (x, y, 1); the renderer wants unit bearings
   // (pixel footprints are angles between them).
   const auto n = static_cast<size_t>(width) * static_cast<size_t>(height);
@@ -69,7 +69,7 @@ void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isom
   }
 }
 
-FrameRenderer::FrameRenderer(const Scene& scene, const Calibration& calibration, const Trajectory& trajectory,
+FrameRenderer::FrameRenderer(const Scene& scene, const Calibration& calibration, const core::Trajectory& trajectory,
                              const ImageEffects& effects, uint64_t seed)
     : scene_(scene), calibration_(calibration), trajectory_(trajectory), effects_(effects), seed_(seed) {
   for (const auto& cam : calibration.cameras) rays_.emplace_back(cam);
@@ -102,7 +102,7 @@ int FrameRenderer::blur_samples(size_t cam, double t) const {
   if (!effects_.motion_blur) return 1;
   // Image motion over the exposure: rotation (f * |omega| T) plus
   // translation seen at 1 m, sampled every pixel.
-  const BodyState s = trajectory_.state(std::clamp(t, trajectory_.t_begin(), trajectory_.t_end()));
+  const core::BodyState s = trajectory_.state(std::clamp(t, trajectory_.t_begin(), trajectory_.t_end()));
   const double f = calibration_.cameras.at(cam).fx;
   const double px = f * effects_.exposure_time_s * (s.omega_b.norm() + s.v_w_b.norm() / 1.0);
   return std::clamp(static_cast<int>(std::ceil(px)), 1, effects_.max_blur_samples);

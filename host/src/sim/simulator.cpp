@@ -38,7 +38,7 @@ std::vector<int64_t> sample_times(int64_t origin_ns, int64_t first_offset_ns, do
   return t;
 }
 
-std::vector<Eigen::Vector3d> sample_path(const Trajectory& trajectory, double dt) {
+std::vector<Eigen::Vector3d> sample_path(const core::Trajectory& trajectory, double dt) {
   std::vector<Eigen::Vector3d> path;
   for (double t = trajectory.t_begin(); t <= trajectory.t_end(); t += dt) path.push_back(trajectory.position(t));
   return path;
@@ -97,7 +97,7 @@ SimSetup prepare_simulation(const SimOptions& options) {
   double data_span = 0;
   if (!options.trajectory_path.empty()) {
     const GroundTruthInput input = read_ground_truth_input(options.trajectory_path);
-    FitReport report;
+    core::FitReport report;
     s.trajectory = fit_ground_truth(input, options.fit, &report);
     s.fit = report;
     s.origin_ns = input.t_ns.front();
@@ -169,7 +169,7 @@ SimResult write_simulation(const SimSetup& setup, const SimOptions& options, con
     dataset::GroundTruthCsvWriter gt_csv(layout.groundtruth_dir());
     for (const ImuRecord& r : imu) {
       imu_csv.add(dataset::ImuSample{r.t_ns, r.gyro_i, r.accel_i});
-      const BodyState b = setup.trajectory.state(setup.time_of(r.t_ns));
+      const core::BodyState b = setup.trajectory.state(setup.time_of(r.t_ns));
       dataset::GroundTruthSample g;
       g.t_ns = r.t_ns;
       g.p_w_i = b.p_w_b;

@@ -1,7 +1,7 @@
 #include "crvios/msckf/filter.hpp"
 
 #include <crvios/common/geometry/nullspace.hpp>
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
 #include <crvios/common/triangulation/inverse_depth.hpp>
 
 #include <Eigen/Cholesky>
@@ -13,7 +13,7 @@
 
 namespace crvios::msckf {
 
-using common::skew;
+using core::skew;
 using Eigen::Matrix3d;
 using Eigen::MatrixXd;
 using Eigen::Vector3d;
@@ -338,14 +338,14 @@ bool Filter::apply_update(const std::vector<FeatureResidual>& residuals, UpdateR
     }
     P_.swap(P_new);
   }
-  imu_.q_w_i = (imu_.q_w_i * common::exp_quat(dx.segment<3>(kTh))).normalized();
+  imu_.q_w_i = (imu_.q_w_i * core::exp_quat(dx.segment<3>(kTh))).normalized();
   imu_.p_w_i += dx.segment<3>(kP);
   imu_.v_w_i += dx.segment<3>(kV);
   imu_.b_g += dx.segment<3>(kBg);
   imu_.b_a += dx.segment<3>(kBa);
   for (size_t k = 0; k < clones_.size(); ++k) {
     const Eigen::Index o = kImuDim + kCloneDim * static_cast<Eigen::Index>(k);
-    clones_[k].q_w_i = (clones_[k].q_w_i * common::exp_quat(dx.segment<3>(o))).normalized();
+    clones_[k].q_w_i = (clones_[k].q_w_i * core::exp_quat(dx.segment<3>(o))).normalized();
     clones_[k].p_w_i += dx.segment<3>(o + 3);
   }
   return true;
@@ -395,7 +395,7 @@ std::vector<size_t> Filter::redundant_clones() const {
   const Matrix3d R_key = clones_[key].q_w_i.toRotationMatrix();
   for (int k = 0; k < 2; ++k) {
     const Clone& c = clones_[newer];
-    const double angle = common::log_so3(R_key.transpose() * c.q_w_i.toRotationMatrix()).norm();
+    const double angle = core::log_so3(R_key.transpose() * c.q_w_i.toRotationMatrix()).norm();
     const double distance = (c.p_w_i - clones_[key].p_w_i).norm();
     if (angle < config_.prune_angle_rad && distance < config_.prune_distance_m && newer < n - 1) {
       out.push_back(newer++);

@@ -1,8 +1,8 @@
 // The msckf estimator plugin: H6's stereo front-end feeding the MSCKF core,
 // behind the crvios C ABI (through the C++ SDK).
-#include <crvios/common/camera/camera_model.hpp>
+#include <crvios/core/camera/camera_model.hpp>
 #include <crvios/common/frontend/stereo_tracker.hpp>
-#include <crvios/common/frontend/thread_cpu_time.hpp>
+#include <crvios/core/time/cpu_clock.hpp>
 #include <crvios/msckf/estimator_core.hpp>
 #include <crvios/sdk/plugin.hpp>
 
@@ -14,7 +14,7 @@
 
 namespace {
 
-using crvios::common::CameraModel;
+using crvios::core::CameraModel;
 using crvios::common::StereoTracker;
 using crvios::common::TrackerParams;
 using crvios::msckf::EstimatorCore;
@@ -133,16 +133,16 @@ class MsckfPlugin : public crvios::sdk::Estimator {
       img1 = cv::Mat(static_cast<int>(right->height), static_cast<int>(right->width), CV_8UC1,
                      const_cast<uint8_t*>(right->data), right->stride_bytes);
 
-    const int64_t fe0 = crvios::common::thread_cpu_ns();
+    const int64_t fe0 = crvios::core::thread_cpu_ns();
     const Eigen::Matrix3d R_pred =
         prev_frame_ns_ >= 0 ? core_->predict_camera_rotation(prev_frame_ns_, f.t_ns) : Eigen::Matrix3d::Identity();
     const std::vector<crvios::common::FeatureObservation>& obs = tracker_->process(f.t_ns, img0, img1, R_pred);
     features_.clear();
     features_.reserve(obs.size());
     for (const auto& o : obs) features_.push_back({o.id, o.n0, o.n1, o.stereo});
-    const int64_t fe1 = crvios::common::thread_cpu_ns();
+    const int64_t fe1 = crvios::core::thread_cpu_ns();
     const crvios::msckf::UpdateReport report = core_->process_frame(f.t_ns, features_);
-    const int64_t be1 = crvios::common::thread_cpu_ns();
+    const int64_t be1 = crvios::core::thread_cpu_ns();
     prev_frame_ns_ = f.t_ns;
 
     const crvios::common::TrackerStats& ts = tracker_->stats();

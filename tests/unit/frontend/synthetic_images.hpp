@@ -1,7 +1,7 @@
 // Synthetic images with known motion for the tracker tests.
 #pragma once
 
-#include <crvios/common/camera/camera_model.hpp>
+#include <crvios/core/camera/camera_model.hpp>
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -35,8 +35,8 @@ inline cv::Mat shifted_view(const cv::Mat& texture, cv::Size size, const Eigen::
   return out;
 }
 
-inline crvios::common::CameraModel synthetic_pinhole() {
-  return crvios::common::CameraModel(752, 480, 450.0, 450.0, 375.5, 239.5, crvios::common::DistortionModel::None,
+inline crvios::core::CameraModel synthetic_pinhole() {
+  return crvios::core::CameraModel(752, 480, 450.0, 450.0, 375.5, 239.5, crvios::core::DistortionModel::None,
                                      {});
 }
 

@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <crvios/common/frontend/stereo_tracker.hpp>
+#include <crvios/core/stats/percentile.hpp>
 #include <crvios/host/calibration.hpp>
 
 #include <Eigen/Geometry>
@@ -17,6 +18,8 @@
 #include <vector>
 
 using namespace crvios::common;
+using crvios::core::CameraModel;
+using crvios::core::percentile;
 namespace fs = std::filesystem;
 
 namespace {
@@ -59,12 +62,6 @@ Eigen::Matrix3d integrate_gyro(const std::vector<std::pair<int64_t, Eigen::Vecto
     if (phi.norm() > 0) q = q * Eigen::Quaterniond(Eigen::AngleAxisd(phi.norm(), phi.normalized()));
   }
   return q.normalized().toRotationMatrix();
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <doctest/doctest.h>
 
 #include <crvios/common/frontend/stereo_tracker.hpp>
+#include <crvios/core/stats/percentile.hpp>
 
 #include <algorithm>
 #include <map>
@@ -14,6 +15,8 @@
 #include "synthetic_images.hpp"
 
 using namespace crvios::common;
+using crvios::core::CameraModel;
+using crvios::core::percentile;
 using crvios::test::make_texture;
 using crvios::test::shifted_view;
 using crvios::test::synthetic_pinhole;
@@ -29,12 +32,6 @@ Eigen::Isometry3d stereo_extrinsics() {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translation() = Eigen::Vector3d(-kBaseline, 0, 0);  // cam1 to the right of cam0
   return T;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
 }
 
 struct Sequence {

@@ -5,7 +5,7 @@
 // rig) with pixel noise and front-end-like track lifetimes.
 #pragma once
 
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
 #include <crvios/common/imu/propagation.hpp>
 #include <crvios/host/calibration.hpp>
 #include <crvios/msckf/filter.hpp>
@@ -58,7 +58,7 @@ class Trajectory {
     s.v_w_i = (pm2 - 8.0 * pm1 + 8.0 * pp1 - pp2) / (12.0 * h);
     s.a_w = (-pm2 + 16.0 * pm1 - 30.0 * s.p_w_i + 16.0 * pp1 - pp2) / (12.0 * h * h);
     const double hr = 1e-5;
-    s.w_i = crvios::common::log_so3(rotation(t - hr).transpose() * rotation(t + hr)) / (2.0 * hr);
+    s.w_i = crvios::core::log_so3(rotation(t - hr).transpose() * rotation(t + hr)) / (2.0 * hr);
     return s;
   }
   double t_still() const { return t_still_; }

@@ -1,6 +1,7 @@
 // The MSCKF core on image-free simulated data: accuracy, consistency (NEES),
 // observability (yaw and position variance keep their floor), robustness.
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
+#include <crvios/core/stats/percentile.hpp>
 #include <crvios/msckf/estimator_core.hpp>
 #include <crvios/types.h>
 
@@ -16,6 +17,7 @@
 
 namespace {
 
+using crvios::core::percentile;
 using crvios::msckf::EstimatorCore;
 using crvios::msckf::EstimatorOptions;
 
@@ -107,7 +109,7 @@ RunResult run(const RunOptions& o) {
         ++res.frames;
         if (o.true_init && res.frames > 20) {
           const Eigen::Vector3d ep = truth.p_w_i - s.p_w_i;
-          const Eigen::Vector3d er = crvios::common::log_so3(s.q_w_i.toRotationMatrix().transpose() * truth.R_w_i);
+          const Eigen::Vector3d er = crvios::core::log_so3(s.q_w_i.toRotationMatrix().transpose() * truth.R_w_i);
           res.nees_pos += ep.dot(P.block<3, 3>(3, 3).ldlt().solve(ep));
           res.nees_rot += er.dot(P.block<3, 3>(0, 0).ldlt().solve(er));
           ++nees_count;
@@ -139,11 +141,6 @@ double rmse(const RunResult& r) {
   double s = 0;
   for (size_t k = 0; k < r.est.size(); ++k) s += (r.est[k] - r.gt[k]).squaredNorm();
   return std::sqrt(s / static_cast<double>(r.est.size()));
-}
-
-double percentile(std::vector<double> v, double p) {
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size())))];
 }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // Shared math used by the MSCKF: SO(3), IMU integration, gyro prediction,
 // inverse-depth triangulation, null-space projection.
 #include <crvios/common/geometry/nullspace.hpp>
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
 #include <crvios/common/imu/propagation.hpp>
 #include <crvios/common/imu/static_init.hpp>
 #include <crvios/common/triangulation/inverse_depth.hpp>
@@ -15,6 +15,7 @@
 #include "sim_harness.hpp"
 
 using namespace crvios::common;
+using namespace crvios::core;
 
 TEST_CASE("so3: exp and log are inverse, including tiny angles and near pi") {
   std::mt19937 rng(3);

@@ -23,7 +23,7 @@ struct Setup {
   crvios::Calibration calib = crvios::Calibration::euroc();
   Eigen::AlignedBox3d room{Eigen::Vector3d(-4, -4, 0), Eigen::Vector3d(4, 4, 4)};
   Scene scene = Scene::uniform(room, {}, 0.3f);
-  Trajectory traj;
+  core::Trajectory traj;
   std::vector<Eigen::Vector3d> markers;
   Eigen::Isometry3d T_w_c0;
 };

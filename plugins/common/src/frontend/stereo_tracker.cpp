@@ -12,12 +12,15 @@
 #include <stdexcept>
 #include <utility>
 
-#include "crvios/common/frontend/thread_cpu_time.hpp"
+#include <crvios/core/time/cpu_clock.hpp>
 #include "crvios/common/frontend/two_point_ransac.hpp"
 #include "brightness_matching.hpp"
 #include "feature_detection.hpp"
 
 namespace crvios::common {
+
+using core::CameraModel;
+using core::thread_cpu_ns;
 
 namespace {
 

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "crvios/common/geometry/so3.hpp"
+#include "crvios/core/geometry/so3.hpp"
 
 namespace crvios::common {
 
@@ -13,7 +13,7 @@ namespace {
 /// Magnus expansion, which makes it third-order accurate.
 Eigen::Quaterniond step_rotation(const Eigen::Vector3d& w0, const Eigen::Vector3d& w1, double dt) {
   const Eigen::Vector3d phi = 0.5 * (w0 + w1) * dt + (dt * dt / 12.0) * w0.cross(w1);
-  return exp_quat(phi);
+  return core::exp_quat(phi);
 }
 
 }  // namespace

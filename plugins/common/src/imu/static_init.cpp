@@ -1,6 +1,6 @@
 #include "crvios/common/imu/static_init.hpp"
 
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
 
 #include <cmath>
 
@@ -39,7 +39,7 @@ std::optional<StaticInitResult> StaticInitializer::try_initialize() const {
   if (!still && !forced) return std::nullopt;
   StaticInitResult r;
   r.t_ns = samples_.back().t_ns;
-  r.q_w_i = gravity_aligned_rotation(mean_a);
+  r.q_w_i = core::gravity_aligned_rotation(mean_a);
   // In motion the mean rate is not the bias; zero is the safer guess.
   r.bias_gyro = forced ? Eigen::Vector3d::Zero() : mean_g;
   r.accel_std = std_a;

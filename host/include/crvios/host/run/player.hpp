@@ -193,9 +193,4 @@ class Player {
   std::vector<size_t> logged_index_;
 };
 
-/// Thread CPU time of the calling thread, ns (CLOCK_THREAD_CPUTIME_ID).
-int64_t thread_cpu_ns();
-/// CPU time of the whole process, ns (CLOCK_PROCESS_CPUTIME_ID).
-int64_t process_cpu_ns();
-
 }  // namespace crvios::run

@@ -4,7 +4,7 @@
 // simulated IMU's initial biases.
 #pragma once
 
-#include "crvios/host/sim/trajectory.hpp"
+#include <crvios/core/spline/trajectory.hpp>
 
 #include <Eigen/Geometry>
 
@@ -33,7 +33,7 @@ struct GroundTruthInput {
 GroundTruthInput read_ground_truth_input(const std::string& path);
 
 /// The fitted trajectory of a ground-truth input (time 0 = first sample).
-Trajectory fit_ground_truth(const GroundTruthInput& input, const FitOptions& options = {},
-                            FitReport* report = nullptr);
+core::Trajectory fit_ground_truth(const GroundTruthInput& input, const core::FitOptions& options = {},
+                            core::FitReport* report = nullptr);
 
 }  // namespace crvios::sim

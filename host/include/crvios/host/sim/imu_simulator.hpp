@@ -9,7 +9,7 @@
 #pragma once
 
 #include "crvios/host/calibration.hpp"
-#include "crvios/host/sim/trajectory.hpp"
+#include <crvios/core/spline/trajectory.hpp>
 
 #include <Eigen/Core>
 
@@ -37,11 +37,11 @@ struct ImuRecord {
 
 /// Noise-free, bias-free reading of an IMU mounted at T_b_i on a body in
 /// state s.
-void ideal_imu(const BodyState& s, const ImuCalibration& imu, Eigen::Vector3d& gyro_i, Eigen::Vector3d& accel_i);
+void ideal_imu(const core::BodyState& s, const ImuCalibration& imu, Eigen::Vector3d& gyro_i, Eigen::Vector3d& accel_i);
 
 /// Samples at t_ns[k]; trajectory time of t_ns is (t_ns - origin_ns) * 1e-9.
 /// dt of the noise model = 1 / imu.rate_hz.
-std::vector<ImuRecord> simulate_imu(const Trajectory& trajectory, const ImuCalibration& imu,
+std::vector<ImuRecord> simulate_imu(const core::Trajectory& trajectory, const ImuCalibration& imu,
                                     const std::vector<int64_t>& t_ns, int64_t origin_ns,
                                     const ImuNoiseOptions& noise);
 

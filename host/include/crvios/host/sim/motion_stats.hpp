@@ -2,7 +2,7 @@
 // the procedural presets are matched to EuRoC's Vicon-room sequences.
 #pragma once
 
-#include "crvios/host/sim/trajectory.hpp"
+#include <crvios/core/spline/trajectory.hpp>
 
 #include <string>
 
@@ -22,7 +22,7 @@ struct MotionStats {
 };
 
 /// Samples the trajectory every dt over [t0, t1].
-MotionStats measure_motion(const Trajectory& trajectory, double t0, double t1, double dt = 0.005);
+MotionStats measure_motion(const core::Trajectory& trajectory, double t0, double t1, double dt = 0.005);
 
 /// One line: "len 75.9 m, speed mean/med/p95/max 0.91/0.92/1.60/2.18 m/s, ...".
 std::string to_string(const MotionStats& stats);

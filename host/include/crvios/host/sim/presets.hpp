@@ -15,7 +15,7 @@
 
 #include "crvios/host/calibration.hpp"
 #include "crvios/host/sim/motion_stats.hpp"
-#include "crvios/host/sim/trajectory.hpp"
+#include <crvios/core/spline/trajectory.hpp>
 
 #include <Eigen/Geometry>
 
@@ -40,14 +40,14 @@ struct PresetTargets {
 PresetTargets preset_targets(Preset preset);
 
 /// A procedural trajectory matched to explicit targets (what the presets use).
-Trajectory make_procedural_trajectory(const PresetTargets& targets, double duration_s, double stationary_s,
+core::Trajectory make_procedural_trajectory(const PresetTargets& targets, double duration_s, double stationary_s,
                                       const Eigen::AlignedBox3d& flight_volume, const Eigen::Isometry3d& T_b_c0,
                                       uint64_t seed, MotionStats* stats = nullptr);
 
 /// A trajectory of stationary_s + duration_s seconds inside flight_volume.
 /// T_b_c0 orients the camera (the rig looks roughly horizontally).
 /// stats, when given, receives the measured statistics of the result.
-Trajectory make_preset_trajectory(Preset preset, double duration_s, double stationary_s,
+core::Trajectory make_preset_trajectory(Preset preset, double duration_s, double stationary_s,
                                   const Eigen::AlignedBox3d& flight_volume, const Eigen::Isometry3d& T_b_c0,
                                   uint64_t seed, MotionStats* stats = nullptr);
 

@@ -5,9 +5,9 @@
 
 #include "crvios/host/calibration.hpp"
 #include "crvios/host/sim/scene.hpp"
-#include "crvios/host/sim/trajectory.hpp"
+#include <crvios/core/spline/trajectory.hpp>
 
-#include <crvios/common/camera/camera_model.hpp>
+#include <crvios/core/camera/camera_model.hpp>
 
 #include <Eigen/Geometry>
 #include <opencv2/core/mat.hpp>
@@ -17,12 +17,12 @@
 
 namespace crvios::sim {
 
-/// The camera model the estimator plugins use (plugins/common), for one
+/// The camera model the estimator plugins use (crvios::core), for one
 /// calibrated camera: images are rendered through the very projection the
 /// estimators invert, not through a second implementation of it. Throws
 /// InputError naming the camera for a calibration the model refuses (e.g. a
 /// wrong number of distortion coefficients).
-common::CameraModel camera_model(const CameraCalibration& camera);
+core::CameraModel camera_model(const CameraCalibration& camera);
 
 /// Per-pixel unit bearings in the camera frame, and each pixel's angular
 /// size (rad; for the mipmap footprint).
@@ -55,7 +55,7 @@ struct ImageEffects {
 /// Renders 8-bit frames of a rig moving along a trajectory.
 class FrameRenderer {
  public:
-  FrameRenderer(const Scene& scene, const Calibration& calibration, const Trajectory& trajectory,
+  FrameRenderer(const Scene& scene, const Calibration& calibration, const core::Trajectory& trajectory,
                 const ImageEffects& effects, uint64_t seed);
 
   /// Image of camera cam at trajectory time t; frame_index names the noise
@@ -74,7 +74,7 @@ class FrameRenderer {
  private:
   const Scene& scene_;
   const Calibration& calibration_;
-  const Trajectory& trajectory_;
+  const core::Trajectory& trajectory_;
   ImageEffects effects_;
   uint64_t seed_;
   std::vector<CameraRays> rays_;

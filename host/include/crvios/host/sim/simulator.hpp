@@ -13,7 +13,7 @@
 #include "crvios/host/sim/presets.hpp"
 #include "crvios/host/sim/renderer.hpp"
 #include "crvios/host/sim/scene.hpp"
-#include "crvios/host/sim/trajectory.hpp"
+#include <crvios/core/spline/trajectory.hpp>
 
 #include <Eigen/Geometry>
 
@@ -41,19 +41,19 @@ struct SimOptions {
   std::optional<Eigen::Vector3d> bias_gyro, bias_accel;  ///< initial biases; default: file columns / random
   double stationary_s = 2.0;  ///< preset rest at the start (a real file has its own)
   int objects = 14;           ///< boxes placed in the room
-  FitOptions fit;
+  core::FitOptions fit;
 };
 
 /// Everything a sequence is made of, decided before any file is written.
 struct SimSetup {
   Calibration calibration;
-  Trajectory trajectory;
+  core::Trajectory trajectory;
   int64_t origin_ns = 0;  ///< wall time of trajectory time 0
   std::vector<int64_t> imu_times_ns, frame_times_ns;
   std::unique_ptr<Scene> scene;
   ImuNoiseOptions imu_noise;
   MotionStats motion;
-  std::optional<FitReport> fit;  ///< when made from a file
+  std::optional<core::FitReport> fit;  ///< when made from a file
   std::string source;            ///< file path or "preset <name>"
 
   double time_of(int64_t t_ns) const { return static_cast<double>(t_ns - origin_ns) * 1e-9; }

@@ -25,7 +25,7 @@
 // when opencv_threads > 0; that setting is process-wide in OpenCV.
 #pragma once
 
-#include <crvios/common/camera/camera_model.hpp>
+#include <crvios/core/camera/camera_model.hpp>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -115,7 +115,7 @@ class StereoTracker {
   /// cam0/cam1 at the ORIGINAL image resolution; the tracker scales them by
   /// params.image_scale itself. T_c1_c0 maps cam0 points to cam1
   /// (p_c1 = T_c1_c0 * p_c0). Throws std::invalid_argument for bad params.
-  StereoTracker(CameraModel cam0, std::optional<CameraModel> cam1, Eigen::Isometry3d T_c1_c0,
+  StereoTracker(core::CameraModel cam0, std::optional<core::CameraModel> cam1, Eigen::Isometry3d T_c1_c0,
                 TrackerParams params);
   ~StereoTracker();
   StereoTracker(StereoTracker&&) noexcept;

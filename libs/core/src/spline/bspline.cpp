@@ -1,4 +1,4 @@
-#include "crvios/host/sim/bspline.hpp"
+#include "crvios/core/spline/bspline.hpp"
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <stdexcept>
 
-namespace crvios::sim {
+namespace crvios::core {
 
 namespace {
 
@@ -122,4 +122,4 @@ UniformBSpline<D> UniformBSpline<D>::fit(const std::vector<double>& t, const std
 template class UniformBSpline<3>;
 template class UniformBSpline<4>;
 
-}  // namespace crvios::sim
+}  // namespace crvios::core

@@ -1,6 +1,6 @@
 // Pinhole camera with radial-tangential (OpenCV k1 k2 p1 p2 [k3]) or
 // equidistant (Kannala-Brandt k1..k4) distortion, shared by the estimator
-// plugins.
+// plugins and the simulator, which renders through it.
 //
 // Coordinates:
 //  - p_c: a 3D point in the camera frame (z forward);
@@ -16,7 +16,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-namespace crvios::common {
+namespace crvios::core {
 
 enum class DistortionModel { None, Radtan, Equidistant };
 
@@ -81,4 +81,4 @@ class CameraModel {
   std::vector<double> coeffs_;
 };
 
-}  // namespace crvios::common
+}  // namespace crvios::core

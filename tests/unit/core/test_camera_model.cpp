@@ -2,7 +2,7 @@
 // OpenCV, scaling and input checks.
 #include <doctest/doctest.h>
 
-#include <crvios/common/camera/camera_model.hpp>
+#include <crvios/core/camera/camera_model.hpp>
 #include <crvios/host/calibration.hpp>
 
 #include <cmath>
@@ -10,8 +10,8 @@
 #include <stdexcept>
 #include <vector>
 
-using crvios::common::CameraModel;
-using crvios::common::DistortionModel;
+using crvios::core::CameraModel;
+using crvios::core::DistortionModel;
 
 namespace {
 

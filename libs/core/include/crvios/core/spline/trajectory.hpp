@@ -10,13 +10,13 @@
 // Time t is in seconds on the trajectory's own clock (0 = its first sample).
 #pragma once
 
-#include "crvios/host/sim/bspline.hpp"
+#include "crvios/core/spline/bspline.hpp"
 
 #include <Eigen/Geometry>
 
 #include <vector>
 
-namespace crvios::sim {
+namespace crvios::core {
 
 /// Kinematics of the body frame b at one time.
 struct BodyState {
@@ -83,4 +83,4 @@ Trajectory fit_trajectory(const std::vector<double>& t, const std::vector<Eigen:
 /// (w, x, y, z) vectors ready for the rotation spline.
 std::vector<Eigen::Vector4d> continuous_quaternions(const std::vector<Eigen::Quaterniond>& q);
 
-}  // namespace crvios::sim
+}  // namespace crvios::core

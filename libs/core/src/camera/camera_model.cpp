@@ -1,4 +1,4 @@
-#include "crvios/common/camera/camera_model.hpp"
+#include "crvios/core/camera/camera_model.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>
@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <utility>
 
-namespace crvios::common {
+namespace crvios::core {
 
 namespace {
 
@@ -235,4 +235,4 @@ bool CameraModel::in_image(const Eigen::Vector2d& uv, double border) const {
          uv.x() <= width_ - 1 - border && uv.y() <= height_ - 1 - border;
 }
 
-}  // namespace crvios::common
+}  // namespace crvios::core

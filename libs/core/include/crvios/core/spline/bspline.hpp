@@ -14,7 +14,7 @@
 
 #include <vector>
 
-namespace crvios::sim {
+namespace crvios::core {
 
 template <int D>
 class UniformBSpline {
@@ -54,4 +54,4 @@ class UniformBSpline {
 extern template class UniformBSpline<3>;
 extern template class UniformBSpline<4>;
 
-}  // namespace crvios::sim
+}  // namespace crvios::core

@@ -1,10 +1,10 @@
-#include "crvios/host/sim/trajectory.hpp"
+#include "crvios/core/spline/trajectory.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-namespace crvios::sim {
+namespace crvios::core {
 
 namespace {
 
@@ -84,4 +84,4 @@ Trajectory fit_trajectory(const std::vector<double>& t, const std::vector<Eigen:
   return trajectory;
 }
 
-}  // namespace crvios::sim
+}  // namespace crvios::core

@@ -1,4 +1,4 @@
-// Rotation helpers on SO(3) shared by the estimators.
+// Rotation helpers on SO(3) shared by the estimators and the host.
 //
 // Conventions: Hamilton quaternions (Eigen), R_a_b maps vectors from frame b
 // to frame a. Exp/Log are the exponential and logarithm maps between so(3)
@@ -12,7 +12,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 
-namespace crvios::common {
+namespace crvios::core {
 
 /// Angles below this use series expansions (their error is below 1e-16 there).
 inline constexpr double kSmallAngle = 1e-8;
@@ -112,4 +112,4 @@ inline Eigen::Quaterniond gravity_aligned_rotation(const Eigen::Vector3d& f_i) {
 /// Yaw of R_w_b about world z (ZYX convention), radians.
 inline double yaw_of(const Eigen::Matrix3d& R_w_b) { return std::atan2(R_w_b(1, 0), R_w_b(0, 0)); }
 
-}  // namespace crvios::common
+}  // namespace crvios::core

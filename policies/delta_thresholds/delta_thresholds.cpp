@@ -111,13 +111,20 @@ int32_t DeltaThresholds::on_decide(const crvios_frame_context& frame, crvios_dec
     const double current = frame.estimator_values[u.a->index];
     sdk::add_diagnostic(out, u.a->symbol, current);
     sdk::add_diagnostic(out, u.a->symbol + "_initial", u.a->initial);
-    if (!(std::fabs(delta) > param(u.threshold))) continue;
-    if (const auto next = update(*u.a, current, delta, param(u.gain))) {
-      if (sdk::add_change(out, u.a->id, *next) != CRVIOS_OK) status = CRVIOS_ERR_BUFFER_TOO_SMALL;
-      reason += std::string(" ") + (delta > 0 ? "reduce " : "restore ") + u.a->id + " " + fmt(current) + " -> " +
-                fmt(*next);
-      changed = true;
+    double next = current;
+    if (std::fabs(delta) > param(u.threshold)) {
+      if (const auto moved = update(*u.a, current, delta, param(u.gain))) {
+        next = *moved;
+        reason += std::string(" ") + (delta > 0 ? "reduce " : "restore ") + u.a->id + " " + fmt(current) + " -> " +
+                  fmt(next);
+        changed = true;
+      }
     }
+    // The update branch sets Lambda and Phi whenever it runs, to their
+    // current values inside the dead band or at a bound: the request is how
+    // the host learns that the branch ran, and restarts kappa_p as
+    // Algorithm 1 does (policy_chain.hpp); an unchanged value is not applied.
+    if (sdk::add_change(out, u.a->id, next) != CRVIOS_OK) status = CRVIOS_ERR_BUFFER_TOO_SMALL;
   }
   sdk::set_reason(out, changed ? reason : reason + " no change needed");
   return status;

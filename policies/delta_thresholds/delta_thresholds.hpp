@@ -1,7 +1,9 @@
 // delta_thresholds: the resource branch of Algorithm 1 (lines 8-17).
 // Delta = chi - chi_T, chi from the latest resource sample.
 //   Delta > delta_0 and kappa_f > kappa_0_f          -> drop the frame
-//   else, when kappa_p > kappa_0_p:
+//   else, when kappa_p > kappa_0_p (the update branch: Lambda and Phi are
+//   requested, at their current values when they stay, so that the host
+//   restarts kappa_p as Algorithm 1 does):
 //     |Delta| > delta_1 -> UpdateIterations: backend.max_iterations (Lambda)
 //     |Delta| > delta_2 -> UpdateFeatures:   frontend.max_features  (Phi)
 // An update moves the value by gain * |Delta| / 100 * its initial value

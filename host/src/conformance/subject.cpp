@@ -1,7 +1,11 @@
 #include "subject.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+
+#include "crvios/host/error.hpp"
+#include "crvios/host/plugin_host/policy_chain.hpp"
 
 namespace crvios::conformance {
 
@@ -160,38 +164,72 @@ bool acceptable(const FakeEstimator& est, const crvios_param_change& c, bool at_
 
 }  // namespace
 
+namespace {
+
+/// The fake estimator as the chain's target: accepts what the host would
+/// accept (declared, in bounds, integer, before-start only before start).
+class FakeTarget : public plugin_host::ParamTarget {
+ public:
+  explicit FakeTarget(FakeEstimator& est) : est_(est) {}
+  const std::string& id() const override { return est_.id; }
+  std::vector<crvios_param_info> params() const override { return est_.params; }
+  std::optional<double> get(const std::string& param_id) const override {
+    const int i = est_.find(param_id.c_str());
+    if (i < 0) return std::nullopt;
+    return est_.values[static_cast<size_t>(i)];
+  }
+  int32_t set(const std::string& param_id, double value) override {
+    crvios_param_change c{};
+    std::snprintf(c.id, sizeof c.id, "%s", param_id.c_str());
+    c.value = value;
+    if (!acceptable(est_, c, !started, &error_)) return CRVIOS_ERR_OUT_OF_RANGE;
+    est_.values[static_cast<size_t>(est_.find(c.id))] = value;
+    return CRVIOS_OK;
+  }
+  std::string last_error() const override { return error_; }
+  bool started = false;
+
+ private:
+  FakeEstimator& est_;
+  std::string error_;
+};
+
+}  // namespace
+
 DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, const Options& options, Findings& f,
                          bool check_requests, const std::function<void(size_t)>& between, bool do_start) {
   constexpr double kSeconds = 12.0;
   constexpr uint64_t kInitializingFrames = 10;
   DriveResult r;
   SyntheticStream s(suite_calibration(), kSeconds, options.seed);
-  const auto apply = [&](const plugin_host::Decision& d, bool at_start, const std::string& at) {
-    uint32_t applied = 0;
+  // Every request is checked, also those of a dropped frame the chain
+  // does not apply: the policy's requests are what the suite judges.
+  const auto check = [&](const plugin_host::Decision& d, bool at_start, const std::string& at) {
+    if (!check_requests) return;
     for (const auto& c : d.changes) {
       std::string why;
-      if (acceptable(est, c, at_start, &why)) {
-        est.values[static_cast<size_t>(est.find(c.id))] = c.value;
-        ++applied;
-      } else if (check_requests) {
-        f.fail(at + ": " + why);
-      }
+      if (!acceptable(est, c, at_start, &why)) f.fail(at + ": " + why);
     }
-    return applied;
   };
-
+  FakeTarget target(est);
+  plugin_host::InstancePolicy link(p);
+  plugin_host::PolicyChain chain(target, {&link}, [&](plugin_host::ChainEvent event, const std::string& text) {
+    if (event != plugin_host::ChainEvent::ChangeRefused) f.fail(text);
+  });
   if (do_start) {
-    const crvios_policy_context c = est.context();
-    plugin_host::Decision initial;
-    const int32_t st = p.start(c, initial);
-    if (st < 0) {
-      f.fail("start returned " + status_name(st) + ": " + p.last_error());
+    const crvios_cpu_spec cpu = est.cpu;
+    std::vector<plugin_host::PolicyAnswer> initial;
+    try {
+      initial = chain.start(cpu, 20.0);
+    } catch (const PluginError& e) {
+      f.fail(e.what());
       return r;
     }
-    r.log.push_back("start " + serialize(initial, st));
-    r.changes += apply(initial, true, "initial request at start");
+    r.log.push_back("start " + serialize(initial[0].decision, initial[0].status));
+    check(initial[0].decision, true, "initial request at start");
+    r.changes += chain.stats().param_changes_applied;
   }
-  uint32_t since_drop = 0, since_change = 0;
+  target.started = true;
   int64_t last_cpu = -1;
   int64_t next_resource_ns = s.t0_ns();
   for (const SyntheticStream::Item& item : s.items()) {
@@ -204,52 +242,33 @@ DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, cons
         rs.t_ns = imu.t_ns;
         rs.core_usage_percent = 50.0 + 45.0 * std::sin(2.0 * 3.14159265358979 * t / 5.0);
         rs.process_usage_percent = 0.8 * rs.core_usage_percent;
-        const int32_t st = p.add_resource(rs);
-        if (st < 0) f.fail("add_resource returned " + status_name(st) + ": " + p.last_error());
+        chain.add_resource(rs);
         next_resource_ns += 1000000000LL;
       }
-      const int32_t st = p.add_imu(imu);
-      if (st < 0) f.fail("add_imu returned " + status_name(st) + ": " + p.last_error());
+      chain.add_imu(imu);
       continue;
     }
     const uint64_t index = item.index;
-    const bool initializing = index < kInitializingFrames;
-    crvios_frame_context fc{};
-    fc.struct_size = sizeof fc;
-    fc.estimator_status = initializing ? CRVIOS_TRACKING_INITIALIZING : CRVIOS_TRACKING_OK;
-    fc.t_ns = s.frame_times()[item.index];
-    fc.frame_index = index;
-    fc.frames_since_drop = since_drop;
-    fc.frames_since_param_change = since_change;
-    fc.estimator_param_count = static_cast<uint32_t>(est.values.size());
-    fc.estimator_values = est.values.data();
-    fc.last_frame_cpu_ns = last_cpu;
-    plugin_host::Decision d;
-    const int32_t st = p.decide(fc, d);
+    plugin_host::ChainFrame frame;
+    frame.t_ns = s.frame_times()[item.index];
+    frame.frame_index = index;
+    frame.estimator_status = index < kInitializingFrames ? CRVIOS_TRACKING_INITIALIZING : CRVIOS_TRACKING_OK;
+    frame.last_frame_cpu_ns = last_cpu;
+    const size_t applied_before = chain.stats().param_changes_applied;
+    const plugin_host::ChainDecision d = chain.decide(frame);
+    const plugin_host::PolicyAnswer& answer = d.answers[0];
     const std::string at = "frame " + std::to_string(index);
-    r.log.push_back(at + " " + serialize(d, st));
-    if (st < 0) f.fail(at + ": decide returned " + status_name(st) + ": " + p.last_error());
-    const uint32_t applied = apply(d, false, at);
-    r.changes += applied;
-    if (d.drop && initializing) ++r.drops_while_initializing;
-    const bool dropped = d.drop && !initializing;
-    crvios_frame_outcome o{};
-    o.struct_size = sizeof o;
-    o.processed = dropped ? 0 : 1;
-    o.t_ns = fc.t_ns;
-    o.frame_index = index;
-    o.changes_applied = applied;
-    const int32_t fs = p.frame_done(o);
-    if (fs < 0) f.fail(at + ": frame_done returned " + status_name(fs) + ": " + p.last_error());
+    r.log.push_back(at + " " + serialize(answer.decision, answer.status));
+    check(answer.decision, false, at);
+    r.changes += chain.stats().param_changes_applied - applied_before;
+    if (d.drop_refused) ++r.drops_while_initializing;
+    chain.finish(d, d.drop ? plugin_host::FrameFate::Dropped : plugin_host::FrameFate::Processed);
     ++r.frames;
-    if (dropped) {
+    if (d.drop) {
       ++r.dropped;
-      since_drop = 0;
     } else {
-      ++since_drop;
       last_cpu = 8000000 + static_cast<int64_t>(index % 5) * 1000000;
     }
-    since_change = applied > 0 ? 0 : since_change + 1;
     if (between) between(item.index);
   }
   return r;

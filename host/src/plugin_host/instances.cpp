@@ -172,46 +172,46 @@ int32_t PolicyInstance::set_param(const std::string& id, double value) {
   return raw_->param_set(raw_, id.c_str(), value);
 }
 
-namespace {
-
-// Host-owned buffers of one decide/start call.
-struct DecisionBuffers {
-  crvios_decision abi{};
-  crvios_param_change changes[PolicyInstance::kChangeCapacity]{};
-  crvios_diagnostic diagnostics[PolicyInstance::kDiagnosticCapacity]{};
-  DecisionBuffers() {
-    abi.struct_size = sizeof abi;
-    abi.changes = changes;
-    abi.change_capacity = PolicyInstance::kChangeCapacity;
-    abi.diagnostics = diagnostics;
-    abi.diagnostic_capacity = PolicyInstance::kDiagnosticCapacity;
+Decision to_decision(const crvios_decision& abi) {
+  Decision out;
+  out.drop = abi.drop != 0;
+  out.reason = fixed_string(abi.reason, sizeof abi.reason);
+  const uint32_t nc = abi.changes == nullptr ? 0 : std::min(abi.change_count, abi.change_capacity);
+  const uint32_t nd = abi.diagnostics == nullptr ? 0 : std::min(abi.diagnostic_count, abi.diagnostic_capacity);
+  for (uint32_t i = 0; i < nc; ++i) {
+    crvios_param_change c = abi.changes[i];
+    c.id[sizeof c.id - 1] = '\0';
+    out.changes.push_back(c);
   }
-  void copy_to(Decision& out) const {
-    out.drop = abi.drop != 0;
-    out.reason = fixed_string(abi.reason, sizeof abi.reason);
-    out.changes.clear();
-    out.diagnostics.clear();
-    const uint32_t nc = std::min(abi.change_count, PolicyInstance::kChangeCapacity);
-    const uint32_t nd = std::min(abi.diagnostic_count, PolicyInstance::kDiagnosticCapacity);
-    for (uint32_t i = 0; i < nc; ++i) {
-      crvios_param_change c = changes[i];
-      c.id[sizeof c.id - 1] = '\0';
-      out.changes.push_back(c);
-    }
-    for (uint32_t i = 0; i < nd; ++i) {
-      crvios_diagnostic d = diagnostics[i];
-      d.key[sizeof d.key - 1] = '\0';
-      out.diagnostics.push_back(d);
-    }
+  for (uint32_t i = 0; i < nd; ++i) {
+    crvios_diagnostic d = abi.diagnostics[i];
+    d.key[sizeof d.key - 1] = '\0';
+    out.diagnostics.push_back(d);
   }
-};
+  return out;
+}
 
-}  // namespace
+DecisionBuffers::DecisionBuffers() {
+  abi_.struct_size = sizeof abi_;
+  abi_.changes = changes_;
+  abi_.change_capacity = kChangeCapacity;
+  abi_.diagnostics = diagnostics_;
+  abi_.diagnostic_capacity = kDiagnosticCapacity;
+}
+
+Decision DecisionBuffers::decision() {
+  crvios_decision filled = abi_;
+  filled.changes = changes_;
+  filled.change_capacity = kChangeCapacity;
+  filled.diagnostics = diagnostics_;
+  filled.diagnostic_capacity = kDiagnosticCapacity;
+  return to_decision(filled);
+}
 
 int32_t PolicyInstance::start(const crvios_policy_context& context, Decision& initial) {
   DecisionBuffers b;
-  const int32_t status = raw_->start(raw_, &context, &b.abi);
-  b.copy_to(initial);
+  const int32_t status = raw_->start(raw_, &context, &b.abi());
+  initial = b.decision();
   initial.drop = false;
   return status;
 }
@@ -221,8 +221,8 @@ int32_t PolicyInstance::add_resource(const crvios_resource_sample& sample) {
 }
 int32_t PolicyInstance::decide(const crvios_frame_context& frame, Decision& out) {
   DecisionBuffers b;
-  const int32_t status = raw_->decide(raw_, &frame, &b.abi);
-  b.copy_to(out);
+  const int32_t status = raw_->decide(raw_, &frame, &b.abi());
+  out = b.decision();
   return status;
 }
 int32_t PolicyInstance::frame_done(const crvios_frame_outcome& outcome) { return raw_->frame_done(raw_, &outcome); }

@@ -150,15 +150,13 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   Progress progress(data.frame_count(), options.progress && profile.output.progress);
   RunObserver observer(log, progress, result.out_dir / "summary.json", summary, options.partial_summary_period_s);
 
-  std::vector<PolicyRef> policies;
-  for (const auto& p : plugins.policies) policies.push_back(PolicyRef{p.raw(), p.plugin_id()});
   PlayerConfig config;
   config.mode = profile.player.mode;
   config.rate = profile.player.rate;
   config.queue_size = profile.player.queue_size;
   config.frame_rate_hz = data.camera_rate_hz();
   config.virtual_clock = virtual_clock;
-  Player player(plugins.estimator.raw(), profile.estimator.plugin, policies, monitor.get(), config, &observer);
+  Player player(plugins.estimator, plugins.policies, monitor.get(), config, &observer);
 
   const int64_t cpu_start = process_cpu_ns();
   detail::EurocSource source(data);

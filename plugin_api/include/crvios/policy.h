@@ -5,8 +5,9 @@
  * dropped and which estimator parameters change. The host composes the
  * policies of a profile in order: a frame is dropped if any policy drops it
  * (and never while the estimator reports CRVIOS_TRACKING_INITIALIZING);
- * parameter changes are applied in policy order, each checked against the
- * estimator's declared bounds (a refused change is logged, not applied).
+ * a dropped frame applies no change; otherwise parameter changes are
+ * applied in policy order, each checked against the estimator's declared
+ * bounds (a refused change is logged, not applied).
  *
  * Lifecycle: create -> [param_set] -> start -> { add_imu | add_resource |
  *            decide -> frame_done } -> destroy.
@@ -48,7 +49,10 @@ typedef struct crvios_frame_context {
   int64_t t_ns;
   uint64_t frame_index;               /* 0-based index among all incoming frames */
   uint32_t frames_since_drop;         /* kappa_f: processed frames since the last drop */
-  uint32_t frames_since_param_change; /* kappa_p: frames since the last applied change */
+  uint32_t frames_since_param_change; /* kappa_p: processed frames since the last update,
+                                         i.e. a frame not dropped on which a policy
+                                         requested a change (even to the current value);
+                                         that frame counts */
   uint32_t estimator_param_count;
   uint32_t reserved;
   const double* estimator_values;     /* current values, order of the context */

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "crvios/host/plugin_host/instances.hpp"
 #include "harness.hpp"
 
 namespace {
@@ -51,58 +52,54 @@ TEST_CASE("ABI: agility_dropper drops gentle frames through the vtable") {
   CHECK(p->param_set(p, "l_alpha", 20) == CRVIOS_OK);
   CHECK(p->param_set(p, "l_alpha", 0.5) == CRVIOS_ERR_OUT_OF_RANGE);
   CHECK(p->param_set(p, "no_such", 1) == CRVIOS_ERR_UNKNOWN_ID);
+  // Driven by the host's chain through its adapter of the host's instance.
+  crvios::plugin_host::PolicyInstance instance(nullptr, p, "agility_dropper");
+  crvios::plugin_host::InstancePolicy link(instance);
   test::Estimator e;
-  const crvios_policy_context ctx = e.context();
-  test::Decision init;
-  REQUIRE(p->start(p, &ctx, &init.d) == CRVIOS_OK);
-  CHECK(p->param_set(p, "l_alpha", 30) == CRVIOS_ERR_BAD_STATE);
-  test::Host host;
-  std::vector<int> dropped;
+  test::Host host(e, {&link});
+  host.start(e);
+  CHECK(instance.set_param("l_alpha", 30) == CRVIOS_ERR_BAD_STATE);
+  std::string decisions;
   for (int k = 0; k < 9; ++k) {
     for (int i = 0; i < 10; ++i) {
       const crvios_imu_sample s = test::imu((k * 10 + i) * 5000000LL, 0.01, 0, 0, 0, 0, 9.81);
-      REQUIRE(p->add_imu(p, &s) == CRVIOS_OK);
+      REQUIRE(instance.add_imu(s) == CRVIOS_OK);
     }
-    test::Decision d;
-    const crvios_frame_context f = host.context(e, k * 50000000LL);
-    REQUIRE(p->decide(p, &f, &d.d) == CRVIOS_OK);
-    if (d.d.drop) dropped.push_back(k);
-    const crvios_frame_outcome o = host.finish(e, d, k * 50000000LL);
-    REQUIRE(p->frame_done(p, &o) == CRVIOS_OK);
+    const auto d = host.step(k * 50000000LL);
+    REQUIRE(d.answers[0].status == CRVIOS_OK);
+    decisions += d.drop ? 'D' : 'P';
   }
-  CHECK(dropped == std::vector<int>{2, 5, 8});
-  p->destroy(p);
+  CHECK(decisions == "PPDPPDPPD");
+  CHECK(host.chain.stats().policy_errors == 0);  // frame_done accepted every outcome
 }
 
 TEST_CASE("ABI: delta_thresholds drops on a resource sample and adapts parameters") {
   Library l("delta_thresholds");
   const crvios_policy* p = l.create("delta_thresholds", "{}");
   REQUIRE(p->param_set(p, "kappa_0_p", 0) == CRVIOS_OK);
+  crvios::plugin_host::PolicyInstance instance(nullptr, p, "delta_thresholds");
+  crvios::plugin_host::InstancePolicy link(instance);
   test::Estimator e;
-  const crvios_policy_context ctx = e.context();
-  test::Decision init;
-  REQUIRE(p->start(p, &ctx, &init.d) == CRVIOS_OK);
-  const crvios_resource_sample r = test::chi_sample(0, 95);
-  REQUIRE(p->add_resource(p, &r) == CRVIOS_OK);
-  test::Host host;
-  host.kappa_f = 5;
-  host.kappa_p = 1;
-  test::Decision d;
-  crvios_frame_context f = host.context(e, 0);
-  REQUIRE(p->decide(p, &f, &d.d) == CRVIOS_OK);
-  CHECK(d.d.drop == 1);
-  host.finish(e, d, 0);
-  // Next frame: kappa_f 0, no drop; kappa_p 2 > 0: Delta 25 reduces both.
-  test::Decision d2;
-  f = host.context(e, 50000000);
-  REQUIRE(p->decide(p, &f, &d2.d) == CRVIOS_OK);
-  CHECK(d2.d.drop == 0);
-  double phi = 0, lambda = 0;
-  CHECK(d2.has_change("frontend.max_features", &phi));
-  CHECK(d2.has_change("backend.max_iterations", &lambda));
-  CHECK(phi == 150);
-  CHECK(lambda == 7);  // step 25 % of 10 = 2.5, rounded half away from zero to 3
-  p->destroy(p);
+  test::Host host(e, {&link});
+  host.start(e);
+  host.chain.add_resource(test::chi_sample(0, 95));
+  // Delta 25 > Delta_0 20; kappa_0_f 1, kappa_0_p 0. Frame 0: kappa_f 0, no
+  // drop, kappa_p 0, no update. Frame 1: kappa_f 1, no drop; kappa_p 1 > 0:
+  // both reduced, step 25 % of 10 = 2.5 rounded half away from zero to 3,
+  // 25 % of 200 = 50. Frame 2: kappa_f 2 > 1: dropped, nothing applied.
+  // Frame 3: kappa_p still 1 (the drop added nothing): reduced again.
+  std::string decisions;
+  std::vector<double> lambda, phi;
+  for (int k = 0; k < 4; ++k) {
+    const auto d = host.step(k * 50000000LL);
+    REQUIRE(d.answers[0].status == CRVIOS_OK);
+    decisions += d.drop ? 'D' : 'P';
+    lambda.push_back(e.value("backend.max_iterations"));
+    phi.push_back(e.value("frontend.max_features"));
+  }
+  CHECK(decisions == "PPDP");
+  CHECK(lambda == std::vector<double>{10, 7, 7, 4});
+  CHECK(phi == std::vector<double>{200, 150, 150, 100});
 }
 
 TEST_CASE("ABI: region_init sets the initial parameters; a bad config is refused with a reason") {
@@ -112,14 +109,15 @@ TEST_CASE("ABI: region_init sets the initial parameters; a bad config is refused
   c["tables"] = nlohmann::json::parse(f)["tables"];
   const std::string text = c.dump();
   const crvios_policy* p = l.create("region_init", text.c_str());
+  crvios::plugin_host::PolicyInstance instance(nullptr, p, "region_init");
+  crvios::plugin_host::InstancePolicy link(instance);
   test::Estimator e;  // 2 x 1.7 GHz
-  const crvios_policy_context ctx = e.context();
-  test::Decision init;
-  REQUIRE(p->start(p, &ctx, &init.d) == CRVIOS_OK);
+  test::Host host(e, {&link});
+  const auto initial = host.start(e);
   double phi = 0;
-  CHECK(init.has_change("frontend.max_features", &phi));
+  CHECK(test::has_change(initial[0].decision, "frontend.max_features", &phi));
   CHECK(phi == 92);
-  p->destroy(p);
+  CHECK(e.value("frontend.max_features") == 92);  // applied by the chain at start
 
   const crvios_policy_config bad = test::config(R"({"tables": 3})");
   char error[256] = "";

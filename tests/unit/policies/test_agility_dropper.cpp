@@ -21,33 +21,10 @@ using Motion = std::function<crvios_imu_sample(int n, int64_t t_ns)>;
 crvios_imu_sample still(int, int64_t t) { return test::imu(t, 0, 0, 0, 0, 0, 9.81); }
 
 struct Run {
-  std::vector<int> dropped;  ///< frame indices dropped
+  std::vector<int> dropped;  ///< frame indices dropped (counted from the call)
   std::vector<double> threshold_w;
-  test::Decision last;
+  crvios::plugin_host::Decision last;  ///< the agility dropper's last answer
 };
-
-/// Feeds `frames` frames of `motion` through the policy like the host does.
-/// `external_drop(k)` says whether another policy drops frame k.
-Run drive(AgilityDropper& p, test::Host& host, test::Estimator& e, int frames, const Motion& motion,
-          const std::function<bool(int)>& external_drop = {}) {
-  Run r;
-  for (int k = 0; k < frames; ++k) {
-    for (int i = 0; i < kImuPerFrame; ++i) {
-      const int n = k * kImuPerFrame + i;
-      REQUIRE(p.on_imu(motion(n, n * kImuNs)) == CRVIOS_OK);
-    }
-    test::Decision d;
-    const int64_t t = (k + 1) * kImuPerFrame * kImuNs;
-    REQUIRE(p.on_decide(host.context(e, t), d.d) == CRVIOS_OK);
-    if (external_drop && external_drop(k)) d.d.drop = 1;
-    if (d.d.drop) r.dropped.push_back(k);
-    const crvios_frame_outcome o = host.finish(e, d, t);
-    REQUIRE(p.on_frame_done(o) == CRVIOS_OK);
-    r.threshold_w.push_back(p.threshold_w());
-    r.last = d;
-  }
-  return r;
-}
 
 std::unique_ptr<AgilityDropper> make(std::initializer_list<std::pair<const char*, double>> params) {
   auto p = std::make_unique<AgilityDropper>(test::config("{}"));
@@ -55,10 +32,35 @@ std::unique_ptr<AgilityDropper> make(std::initializer_list<std::pair<const char*
   return p;
 }
 
-void start(AgilityDropper& p, const test::Estimator& e) {
-  test::Decision init;
-  const crvios_policy_context ctx = e.context();
-  REQUIRE(p.on_start(ctx, init.d) == CRVIOS_OK);
+/// The policy in the host's chain, before a scripted policy that drops the
+/// frames `external_drop(k)` says (k: index among all frames).
+struct Rig {
+  Rig(AgilityDropper& p, test::Estimator& e, const std::function<bool(uint64_t)>& external_drop = {})
+      : link(p, "agility_dropper"),
+        other(external_drop ? external_drop : [](uint64_t) { return false; }),
+        host(e, {&link, &other}) {
+    host.start(e);
+  }
+  test::LogicPolicy link;
+  test::ScriptedDropper other;
+  test::Host host;
+};
+
+/// Feeds `frames` frames of `motion` through the chain like the host does.
+Run drive(AgilityDropper& p, Rig& rig, int frames, const Motion& motion) {
+  Run r;
+  for (int k = 0; k < frames; ++k) {
+    for (int i = 0; i < kImuPerFrame; ++i) {
+      const int n = k * kImuPerFrame + i;
+      rig.host.chain.add_imu(motion(n, n * kImuNs));
+    }
+    const auto d = rig.host.step((k + 1) * kImuPerFrame * kImuNs);
+    REQUIRE(d.answers[0].status == CRVIOS_OK);
+    if (d.drop) r.dropped.push_back(k);
+    r.threshold_w.push_back(p.threshold_w());
+    r.last = d.answers[0].decision;
+  }
+  return r;
 }
 
 }  // namespace
@@ -68,62 +70,56 @@ TEST_CASE("agility: gentle motion drops every (kappa_0_f + 2)-th frame once the 
   // frames since the last drop (0 at the start); a drop needs kappa_f > 1.
   auto p = make({{"l_alpha", 20}, {"kappa_0_f", 1}, {"l_i", 1000}, {"n_processed_min", 0}, {"n_processed_max", 1000}});
   test::Estimator e;
-  start(*p, e);
-  test::Host host;
-  const Run r = drive(*p, host, e, 12, still);
+  Rig rig(*p, e);
+  const Run r = drive(*p, rig, 12, still);
   CHECK(r.dropped == std::vector<int>{2, 5, 8, 11});
-  CHECK(r.last.diag("alpha_w_avg") == 0.0);
-  CHECK(r.last.diag("alpha_a_avg") == 0.0);
+  CHECK(test::diag(r.last, "alpha_w_avg") == 0.0);
+  CHECK(test::diag(r.last, "alpha_a_avg") == 0.0);
 }
 
 TEST_CASE("agility: kappa_0_f = 0 drops every other frame; agile motion drops none") {
   auto p = make({{"l_alpha", 10}, {"kappa_0_f", 0}, {"l_i", 1000}, {"n_processed_min", 0}, {"n_processed_max", 1000}});
   test::Estimator e;
-  start(*p, e);
-  test::Host host;
-  const Run r = drive(*p, host, e, 7, still);
+  Rig rig(*p, e);
+  const Run r = drive(*p, rig, 7, still);
   CHECK(r.dropped == std::vector<int>{1, 3, 5});
 
   // 0.5 rad/s about z: above the 0.25 rad/s threshold.
   auto q = make({{"l_alpha", 10}, {"l_i", 1000}, {"n_processed_min", 0}, {"n_processed_max", 1000}});
-  start(*q, e);
-  test::Host h2;
-  const Run agile = drive(*q, h2, e, 20, [](int, int64_t t) { return test::imu(t, 0, 0, 0.5, 0, 0, 9.81); });
+  Rig h2(*q, e);
+  const Run agile = drive(*q, h2, 20, [](int, int64_t t) { return test::imu(t, 0, 0, 0.5, 0, 0, 9.81); });
   CHECK(agile.dropped.empty());
-  CHECK(agile.last.diag("alpha_w_avg") == doctest::Approx(0.5));
-  CHECK(agile.last.reason().find("agile") == 0);
+  CHECK(test::diag(agile.last, "alpha_w_avg") == doctest::Approx(0.5));
+  CHECK(agile.last.reason.find("agile") == 0);
 }
 
 TEST_CASE("agility: both averages must be low; linear acceleration is the specific force minus its window mean") {
   // Gyro quiet, accel x alternating +-1 m/s^2: mean |a - mean a| = 1 > 0.5.
   auto p = make({{"l_alpha", 20}, {"l_i", 1000}, {"n_processed_min", 0}, {"n_processed_max", 1000}});
   test::Estimator e;
-  start(*p, e);
-  test::Host host;
+  Rig rig(*p, e);
   const Motion shaking = [](int n, int64_t t) { return test::imu(t, 0, 0, 0, n % 2 ? 1.0 : -1.0, 0, 9.81); };
-  const Run r = drive(*p, host, e, 10, shaking);
+  const Run r = drive(*p, rig, 10, shaking);
   CHECK(r.dropped.empty());
-  CHECK(r.last.diag("alpha_a_avg") == doctest::Approx(1.0));
+  CHECK(test::diag(r.last, "alpha_a_avg") == doctest::Approx(1.0));
   // A constant tilt of gravity is not acceleration.
   auto q = make({{"l_alpha", 20}, {"l_i", 1000}, {"n_processed_min", 0}, {"n_processed_max", 1000}});
-  start(*q, e);
-  test::Host h2;
-  const Run tilted = drive(*q, h2, e, 6, [](int, int64_t t) { return test::imu(t, 0, 0, 0, 3.0, 0, 9.3); });
+  Rig h2(*q, e);
+  const Run tilted = drive(*q, h2, 6, [](int, int64_t t) { return test::imu(t, 0, 0, 0, 3.0, 0, 9.3); });
   CHECK(tilted.dropped == std::vector<int>{2, 5});
-  CHECK(tilted.last.diag("alpha_a_avg") == doctest::Approx(0.0).epsilon(1e-9));
+  CHECK(test::diag(tilted.last, "alpha_a_avg") == doctest::Approx(0.0).epsilon(1e-9));
 }
 
 TEST_CASE("agility: never drops while the estimator is initializing") {
   auto p = make({{"l_alpha", 10}, {"kappa_0_f", 0}});
   test::Estimator e;
-  start(*p, e);
-  test::Host host;
-  host.status = CRVIOS_TRACKING_INITIALIZING;
-  const Run r = drive(*p, host, e, 10, still);
+  Rig rig(*p, e);
+  rig.host.status = CRVIOS_TRACKING_INITIALIZING;
+  const Run r = drive(*p, rig, 10, still);
   CHECK(r.dropped.empty());
-  CHECK(r.last.reason() == "estimator initializing: no drop");
-  host.status = CRVIOS_TRACKING_OK;
-  const Run after = drive(*p, host, e, 2, still);
+  CHECK(r.last.reason == "estimator initializing: no drop");
+  rig.host.status = CRVIOS_TRACKING_OK;
+  const Run after = drive(*p, rig, 2, still);
   CHECK(after.dropped == std::vector<int>{0});  // the first frame after initialization
 }
 
@@ -133,9 +129,8 @@ TEST_CASE("agility: more processed frames than n_processed_max raises the thresh
   auto p = make({{"l_alpha", 10}, {"l_i", 10}, {"n_processed_min", 5}, {"n_processed_max", 8},
                  {"threshold_step", 0.1}, {"alpha_w_threshold", 0.2}, {"alpha_w_threshold_max", 0.3}});
   test::Estimator e;
-  start(*p, e);
-  test::Host host;
-  const Run r = drive(*p, host, e, 16, [](int, int64_t t) { return test::imu(t, 1.0, 0, 0, 0, 0, 9.81); });
+  Rig rig(*p, e);
+  const Run r = drive(*p, rig, 16, [](int, int64_t t) { return test::imu(t, 1.0, 0, 0, 0, 0, 9.81); });
   CHECK(r.dropped.empty());
   for (int k = 0; k < 9; ++k) CHECK(r.threshold_w[k] == 0.2);
   CHECK(r.threshold_w[9] == doctest::Approx(0.22));
@@ -154,10 +149,8 @@ TEST_CASE("agility: fewer processed frames than n_processed_min lowers the thres
   auto p = make({{"l_alpha", 10}, {"l_i", 10}, {"n_processed_min", 5}, {"n_processed_max", 8},
                  {"threshold_step", 0.1}, {"alpha_w_threshold_min", 0.19}});
   test::Estimator e;
-  start(*p, e);
-  test::Host host;
-  const Run r = drive(*p, host, e, 12, [](int, int64_t t) { return test::imu(t, 1.0, 0, 0, 0, 0, 9.81); },
-                      [](int) { return true; });
+  Rig rig(*p, e, [](uint64_t) { return true; });
+  const Run r = drive(*p, rig, 12, [](int, int64_t t) { return test::imu(t, 1.0, 0, 0, 0, 0, 9.81); });
   CHECK(r.threshold_w[8] == 0.25);
   CHECK(r.threshold_w[9] == doctest::Approx(0.25 / 1.1));
   CHECK(r.threshold_w[10] == doctest::Approx(0.25 / 1.21));
@@ -165,10 +158,8 @@ TEST_CASE("agility: fewer processed frames than n_processed_min lowers the thres
   CHECK(p->processed_in_queue() == 0);
   // Between the bounds nothing moves.
   auto q = make({{"l_alpha", 10}, {"l_i", 10}, {"n_processed_min", 5}, {"n_processed_max", 8}, {"threshold_step", 0.1}});
-  start(*q, e);
-  test::Host h2;
-  const Run mid = drive(*q, h2, e, 30, [](int, int64_t t) { return test::imu(t, 1.0, 0, 0, 0, 0, 9.81); },
-                        [](int k) { return k % 3 == 0; });  // 6 or 7 of 10 processed
+  Rig h2(*q, e, [](uint64_t k) { return k % 3 == 0; });  // 6 or 7 of 10 processed
+  const Run mid = drive(*q, h2, 30, [](int, int64_t t) { return test::imu(t, 1.0, 0, 0, 0, 0, 9.81); });
   for (double t : mid.threshold_w) CHECK(t == 0.25);
 }
 
@@ -178,9 +169,8 @@ TEST_CASE("agility: the thresholds adapt to a gentle sequence so drops follow N(
   auto p = make({{"l_alpha", 10}, {"l_i", 10}, {"n_processed_min", 5}, {"n_processed_max", 8},
                  {"threshold_step", 0.25}, {"alpha_w_threshold", 0.05}, {"kappa_0_f", 0}});
   test::Estimator e;
-  start(*p, e);
-  test::Host host;
-  const Run r = drive(*p, host, e, 30, [](int, int64_t t) { return test::imu(t, 0.1, 0, 0, 0, 0, 9.81); });
+  Rig rig(*p, e);
+  const Run r = drive(*p, rig, 30, [](int, int64_t t) { return test::imu(t, 0.1, 0, 0, 0, 0, 9.81); });
   // 0.05 * 1.25^k > 0.1 first at k = 4 (after frames 9..12): first drop at 13.
   REQUIRE_FALSE(r.dropped.empty());
   CHECK(r.dropped.front() == 13);

@@ -81,30 +81,24 @@ TEST_CASE("another estimator with the canonical ids: initialized, dropped and ad
   REQUIRE(delta.set_param("chi_threshold", 60) == CRVIOS_OK);
   REQUIRE(delta.set_param("delta_0", 50) == CRVIOS_OK);  // no drops here
   REQUIRE(delta.set_param("kappa_0_p", 2) == CRVIOS_OK);
-  test::Decision started;
-  const crvios_policy_context ctx2 = e.context();
-  REQUIRE(delta.on_start(ctx2, started.d) == CRVIOS_OK);
-  test::Host host;
-  REQUIRE(delta.on_resource(test::chi_sample(0, 90)) == CRVIOS_OK);
+  test::LogicPolicy delta_link(delta, "delta_thresholds");
+  test::Host host(e, {&delta_link});
+  host.start(e);
+  host.chain.add_resource(test::chi_sample(0, 90));
   double min_phi = phi, min_lambda = lambda;
   for (int k = 0; k < 40; ++k) {
-    test::Decision d;
-    REQUIRE(delta.on_decide(host.context(e, k * kFrameNs), d.d) == CRVIOS_OK);
-    CHECK(d.d.drop == 0);
-    CHECK_FALSE(d.has_change("other.keyframe_parallax_px"));
-    host.finish(e, d, k * kFrameNs);
+    const auto d = host.step(k * kFrameNs);
+    REQUIRE(d.answers[0].status == CRVIOS_OK);
+    CHECK_FALSE(d.drop);
+    CHECK_FALSE(test::has_change(d.answers[0].decision, "other.keyframe_parallax_px"));
     min_phi = std::min(min_phi, e.value("frontend.max_features"));
     min_lambda = std::min(min_lambda, e.value("backend.max_iterations"));
   }
   // The floor is max(min_fraction x initial = 27.6, this estimator's declared minimum 30).
   CHECK(min_phi == 30);
   CHECK(min_lambda == 1);
-  REQUIRE(delta.on_resource(test::chi_sample(2 * 1000000000LL, 10)) == CRVIOS_OK);
-  for (int k = 40; k < 80; ++k) {
-    test::Decision d;
-    REQUIRE(delta.on_decide(host.context(e, k * kFrameNs), d.d) == CRVIOS_OK);
-    host.finish(e, d, k * kFrameNs);
-  }
+  host.chain.add_resource(test::chi_sample(2 * 1000000000LL, 10));
+  for (int k = 40; k < 80; ++k) REQUIRE(host.step(k * kFrameNs).answers[0].status == CRVIOS_OK);
   CHECK(e.value("frontend.max_features") == phi);
   CHECK(e.value("backend.max_iterations") == lambda);
   CHECK(e.value("other.keyframe_parallax_px") == 10);
@@ -112,21 +106,16 @@ TEST_CASE("another estimator with the canonical ids: initialized, dropped and ad
   // agility_dropper: gentle motion drops frames of this estimator too.
   crvios::policies::AgilityDropper agility(test::config("{}"));
   REQUIRE(agility.set_param("kappa_0_f", 0) == CRVIOS_OK);
-  test::Decision a0;
-  const crvios_policy_context ctx3 = e.context();
-  REQUIRE(agility.on_start(ctx3, a0.d) == CRVIOS_OK);
-  test::Host h2;
+  test::LogicPolicy agility_link(agility, "agility_dropper");
+  test::Host h2(e, {&agility_link});
+  h2.start(e);
   int dropped = 0;
   for (int k = 0; k < 400; ++k) {
-    for (int i = 0; i < 10; ++i) {
-      const int64_t t = k * kFrameNs + i * kImuNs;
-      REQUIRE(agility.on_imu(test::imu(t, 0, 0, 0.01, 0, 0, 9.81)) == CRVIOS_OK);
-    }
-    test::Decision d;
-    REQUIRE(agility.on_decide(h2.context(e, k * kFrameNs), d.d) == CRVIOS_OK);
-    const crvios_frame_outcome o = h2.finish(e, d, k * kFrameNs);
-    REQUIRE(agility.on_frame_done(o) == CRVIOS_OK);
-    dropped += d.d.drop ? 1 : 0;
+    for (int i = 0; i < 10; ++i) h2.chain.add_imu(test::imu(k * kFrameNs + i * kImuNs, 0, 0, 0.01, 0, 0, 9.81));
+    const auto d = h2.step(k * kFrameNs);
+    REQUIRE(d.answers[0].status == CRVIOS_OK);
+    dropped += d.drop ? 1 : 0;
   }
+  CHECK(h2.chain.stats().policy_errors == 0);
   CHECK(dropped > 100);
 }

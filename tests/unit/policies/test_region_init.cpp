@@ -196,8 +196,7 @@ TEST_CASE("region_init: deterministic and never drops") {
   test::Decision init, d;
   const crvios_policy_context ctx = e.context();
   REQUIRE(p.on_start(ctx, init.d) == CRVIOS_OK);
-  test::Host host;
-  p.on_decide(host.context(e, 0), d.d);
+  p.on_decide(test::frame_context(e, 0, 0, 0), d.d);
   CHECK(d.d.drop == 0);
   CHECK(d.d.change_count == 0);
 }

@@ -1,5 +1,4 @@
-// In-process fake estimator, policy, monitor and source for player tests,
-// built through the plugin SDK's C glue so the player sees real vtables.
+// In-process fake estimator, policy, monitor and source for player tests.
 #pragma once
 
 #include <crvios/sdk/plugin.hpp>
@@ -11,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "crvios/host/plugin_host/instances.hpp"
 #include "crvios/host/resources/monitor.hpp"
 #include "crvios/host/run/player.hpp"
 
@@ -273,33 +273,27 @@ class DeferredSource : public Source {
   std::vector<uint64_t> loaded;  ///< frame indices load_images was called for
 };
 
-/// Owns C vtables made through the SDK glue.
+/// The fakes as the host's instances (made through the SDK glue, so the
+/// player sees real vtables): estimator "fake", policies "p0", "p1", ...
 struct Instances {
-  const crvios_estimator* estimator = nullptr;
-  std::vector<const crvios_policy*> policies;
   crvios_calibration calib = calibration();
+  crvios::plugin_host::EstimatorInstance estimator;
+  std::vector<crvios::plugin_host::PolicyInstance> policies;
   Instances(const std::string& estimator_config, const std::vector<std::string>& policy_configs) {
     Policy::all().clear();
     crvios_estimator_config ec{};
     ec.struct_size = sizeof ec;
     ec.config_json = estimator_config.c_str();
     ec.calibration = &calib;
-    estimator = crvios::sdk::detail::make_estimator<Estimator>(ec);
+    estimator = crvios::plugin_host::EstimatorInstance(nullptr, crvios::sdk::detail::make_estimator<Estimator>(ec),
+                                                       "fake");
     for (const auto& pc : policy_configs) {
       crvios_policy_config c{};
       c.struct_size = sizeof c;
       c.config_json = pc.c_str();
-      policies.push_back(crvios::sdk::detail::make_policy<Policy>(c));
+      policies.emplace_back(nullptr, crvios::sdk::detail::make_policy<Policy>(c),
+                            "p" + std::to_string(policies.size()));
     }
-  }
-  ~Instances() {
-    for (auto* p : policies) p->destroy(p);
-    estimator->destroy(estimator);
-  }
-  std::vector<crvios::run::PolicyRef> refs() const {
-    std::vector<crvios::run::PolicyRef> out;
-    for (size_t i = 0; i < policies.size(); ++i) out.push_back({policies[i], "p" + std::to_string(i)});
-    return out;
   }
 };
 

@@ -23,7 +23,7 @@ TEST_CASE("offline without policies: every frame and IMU sample reaches the esti
   fakes::Instances inst(R"({"init_frames": 2})", {});
   fakes::Recorder rec;
   fakes::Monitor monitor;
-  Player player(inst.estimator, "fake", {}, &monitor, PlayerConfig{}, &rec);
+  Player player(inst.estimator, inst.policies, &monitor, PlayerConfig{}, &rec);
   fakes::Source source(20, kPeriod, 9);
   const auto stats = player.run(source);
   auto* est = fakes::Estimator::last();
@@ -55,9 +55,9 @@ TEST_CASE("offline without policies: every frame and IMU sample reaches the esti
 TEST_CASE("a frame is dropped if any policy drops it; counters kappa_f and kappa_p") {
   fakes::Instances inst(R"({"init_frames": 0})",
                         {R"({"drop": [5, 8], "reason": "A", "changes": {"6": {"frontend.max_features": 100}}})",
-                         R"({"drop": [8, 9], "reason": "B"})"});
+                         R"({"drop": [8, 9], "reason": "B", "changes": {"9": {"frontend.max_features": 120}}})"});
   fakes::Recorder rec;
-  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, &rec);
+  Player player(inst.estimator, inst.policies, nullptr, PlayerConfig{}, &rec);
   fakes::Source source(12, kPeriod, 2);
   const auto stats = player.run(source);
   CHECK(stats.frames_total == 12);
@@ -71,10 +71,16 @@ TEST_CASE("a frame is dropped if any policy drops it; counters kappa_f and kappa
   CHECK(rec.frames[7].outcome == FrameOutcome::Processed);
   CHECK(rec.frames[3].diagnostics == "p0.index=3;p1.index=3");
 
+  std::string outcomes;
+  for (const auto& f : rec.frames) outcomes += f.outcome == FrameOutcome::Processed ? 'P' : 'D';
+  CHECK(outcomes == "PPPPPDPPDDPP");
   // kappa_f: processed frames since the last drop, as seen by decide.
   const std::vector<uint32_t> kf = {0, 1, 2, 3, 4, 5, 0, 1, 2, 0, 0, 1};
-  // kappa_p: frames since the last applied change (applied at frame 6).
-  const std::vector<uint32_t> kp = {0, 1, 2, 3, 4, 5, 6, 0, 1, 2, 3, 4};
+  // kappa_p: processed frames since the last update (Algorithm 1): the
+  // dropped frame 5 adds nothing; the update at frame 6 restarts it and frame
+  // 6 itself counts (frame 7 sees 1); the change asked on the dropped frame
+  // 9 is not applied and restarts nothing.
+  const std::vector<uint32_t> kp = {0, 1, 2, 3, 4, 5, 5, 1, 2, 2, 2, 3};
   for (auto* policy : fakes::Policy::all()) {
     REQUIRE(policy->contexts.size() == 12);
     for (size_t k = 0; k < 12; ++k) {
@@ -91,12 +97,16 @@ TEST_CASE("a frame is dropped if any policy drops it; counters kappa_f and kappa
     CHECK(policy->outcomes[4].processed == 1);
     CHECK(policy->outcomes[6].changes_applied == 1);
     CHECK(policy->outcomes[7].changes_applied == 0);
+    CHECK(policy->outcomes[9].changes_applied == 0);
+    CHECK(policy->values_seen[10][0] == 100);
     // The change is visible in the values of the next frame's context.
     CHECK(policy->values_seen[6][0] == 150);
     CHECK(policy->values_seen[7][0] == 100);
   }
   CHECK(rec.frames[6].changes == "frontend.max_features=100");
   CHECK(rec.frames[6].param_values[0] == 100);
+  CHECK(rec.frames[9].changes.empty());
+  CHECK(rec.frames[9].reason == "p1: B 9");
   // The estimator sees the change at frame 6 itself (applied before add_frame).
   auto* est = fakes::Estimator::last();
   REQUIRE(est->features_seen.size() == 9);
@@ -111,7 +121,7 @@ TEST_CASE("no frame is dropped while the estimator initializes") {
   all += "]";
   fakes::Instances inst(R"({"init_frames": 3})", {R"({"drop": )" + all + "}"});
   fakes::Recorder rec;
-  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, &rec);
+  Player player(inst.estimator, inst.policies, nullptr, PlayerConfig{}, &rec);
   fakes::Source source(10, kPeriod, 1);
   const auto stats = player.run(source);
   // Frames 0..2 processed while initializing (status from the previous
@@ -136,7 +146,7 @@ TEST_CASE("start: policies get the context and their initial changes apply befor
   fakes::Monitor monitor;
   PlayerConfig config;
   config.frame_rate_hz = 20;
-  Player player(inst.estimator, "fake", inst.refs(), &monitor, config, &rec);
+  Player player(inst.estimator, inst.policies, &monitor, config, &rec);
   fakes::Source source(3, kPeriod, 1);
   const auto stats = player.run(source);
   auto* est = fakes::Estimator::last();
@@ -145,7 +155,7 @@ TEST_CASE("start: policies get the context and their initial changes apply befor
   CHECK(stats.param_changes_refused == 1);
   REQUIRE_FALSE(rec.messages.empty());
   CHECK(rec.messages[0].find("frontend.max_features=9999") != std::string::npos);
-  CHECK(rec.messages[0].find("out of range") != std::string::npos);
+  CHECK(rec.messages[0].find("CRVIOS_ERR_OUT_OF_RANGE") != std::string::npos);
   auto* p0 = fakes::Policy::all().at(0);
   auto* p1 = fakes::Policy::all().at(1);
   CHECK(p0->context.cpu.cores == 4);
@@ -166,37 +176,43 @@ TEST_CASE("changes refused during the run are logged, not fatal") {
   fakes::Instances inst("{}", {R"({"changes": {"1": {"backend.window_size": 5}, "2": {"nope": 1},
                                                "3": {"fake.gain": 2}, "4": {"fake.gain": 0.25}}})"});
   fakes::Recorder rec;
-  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, &rec);
+  Player player(inst.estimator, inst.policies, nullptr, PlayerConfig{}, &rec);
   fakes::Source source(6, kPeriod, 1);
   const auto stats = player.run(source);
   CHECK(stats.frames_processed == 6);
   CHECK(stats.param_changes_refused == 3);
   CHECK(stats.param_changes_applied == 1);
   REQUIRE(rec.messages.size() == 3);
-  CHECK(rec.messages[0].find("bad state") != std::string::npos);
-  CHECK(rec.messages[1].find("unknown id") != std::string::npos);
-  CHECK(rec.messages[2].find("out of range") != std::string::npos);
+  CHECK(rec.messages[0].find("CRVIOS_ERR_BAD_STATE") != std::string::npos);
+  CHECK(rec.messages[1].find("CRVIOS_ERR_UNKNOWN_ID") != std::string::npos);
+  CHECK(rec.messages[2].find("CRVIOS_ERR_OUT_OF_RANGE") != std::string::npos);
+  CHECK(rec.messages[0] == "policy p0 asked backend.window_size=5: refused by fake (CRVIOS_ERR_BAD_STATE: "
+                           "parameter set refused: backend.window_size)");
   CHECK(rec.frames[4].changes == "fake.gain=0.25");
   CHECK(rec.frames[1].changes.empty());
+  // A request is the policy's update, refused or not: kappa_p restarts at
+  // each of frames 1..4, and the frame after sees 1.
   auto* policy = fakes::Policy::all().at(0);
-  CHECK(policy->contexts[4].frames_since_param_change == 4);  // refused changes do not count
-  CHECK(policy->contexts[5].frames_since_param_change == 0);
+  std::vector<uint32_t> kp;
+  for (const auto& c : policy->contexts) kp.push_back(c.frames_since_param_change);
+  CHECK(kp == std::vector<uint32_t>{0, 1, 1, 1, 1, 1});
 }
 
 TEST_CASE("a change to the current value is not applied") {
   fakes::Instances inst("{}", {R"({"changes": {"1": {"frontend.max_features": 150}}})"});
-  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, nullptr);
+  Player player(inst.estimator, inst.policies, nullptr, PlayerConfig{}, nullptr);
   fakes::Source source(4, kPeriod, 1);
   const auto stats = player.run(source);
   CHECK(stats.param_changes_applied == 0);
-  CHECK(fakes::Policy::all().at(0)->contexts[3].frames_since_param_change == 3);
+  // Not applied, but asked: the update branch ran, kappa_p restarted.
+  CHECK(fakes::Policy::all().at(0)->contexts[3].frames_since_param_change == 2);
 }
 
 TEST_CASE("resource samples reach every policy; frame CPU time goes to poll and the next context") {
   fakes::Instances inst(R"({"busy_us": 2000})", {R"({"drop": [4]})", "{}"});
   fakes::Recorder rec;
   fakes::Monitor monitor(5);
-  Player player(inst.estimator, "fake", inst.refs(), &monitor, PlayerConfig{}, &rec);
+  Player player(inst.estimator, inst.policies, &monitor, PlayerConfig{}, &rec);
   fakes::Source source(12, kPeriod, 1);
   player.run(source);
   REQUIRE(monitor.polls.size() == 12);
@@ -219,7 +235,7 @@ TEST_CASE("resource samples reach every policy; frame CPU time goes to poll and 
 TEST_CASE("an estimator error on a frame is a failed frame, not a crash") {
   fakes::Instances inst("{}", {});
   fakes::Recorder rec;
-  Player player(inst.estimator, "fake", {}, nullptr, PlayerConfig{}, &rec);
+  Player player(inst.estimator, inst.policies, nullptr, PlayerConfig{}, &rec);
   fakes::Source source(3, kPeriod, 1, /*width=*/16, /*height=*/4);  // disagrees with the calibration
   const auto stats = player.run(source);
   CHECK(stats.frames_failed == 3);
@@ -230,7 +246,7 @@ TEST_CASE("an estimator error on a frame is a failed frame, not a crash") {
 
 TEST_CASE("an estimator that refuses to start is a PluginError") {
   fakes::Instances inst(R"({"fail_start": true})", {});
-  Player player(inst.estimator, "fake", {}, nullptr, PlayerConfig{}, nullptr);
+  Player player(inst.estimator, inst.policies, nullptr, PlayerConfig{}, nullptr);
   fakes::Source source(3, kPeriod, 1);
   CHECK_THROWS_AS(player.run(source), crvios::PluginError);
 }
@@ -242,7 +258,7 @@ TEST_CASE("real time: a slow estimator loses frames to lag, never IMU samples") 
   config.mode = crvios::profile::PlayerMode::Realtime;
   config.rate = 1.0;
   config.queue_size = 2;
-  Player player(inst.estimator, "fake", inst.refs(), nullptr, config, &rec);
+  Player player(inst.estimator, inst.policies, nullptr, config, &rec);
   fakes::Source source(40, 10000000, 4);  // 100 Hz frames, 400 Hz IMU, 0.4 s
   const auto stats = player.run(source);
   MESSAGE("real time, 40 ms/frame at 100 Hz: processed " << stats.frames_processed << ", lost "
@@ -268,7 +284,7 @@ TEST_CASE("real time: a fast estimator loses nothing, and the replay keeps the r
   PlayerConfig config;
   config.mode = crvios::profile::PlayerMode::Realtime;
   config.rate = 2.0;
-  Player player(inst.estimator, "fake", {}, nullptr, config, nullptr);
+  Player player(inst.estimator, inst.policies, nullptr, config, nullptr);
   fakes::Source source(11, kPeriod, 3);  // 0.5 s of sensor time at 2x: 0.25 s
   const auto stats = player.run(source);
   CHECK(stats.frames_lost_lag == 0);
@@ -281,7 +297,7 @@ TEST_CASE("offline: a slow estimator loses nothing") {
   fakes::Instances inst(R"({"sleep_ms": 5})", {});
   PlayerConfig config;
   config.queue_size = 1;
-  Player player(inst.estimator, "fake", {}, nullptr, config, nullptr);
+  Player player(inst.estimator, inst.policies, nullptr, config, nullptr);
   fakes::Source source(20, 1000000, 2);
   const auto stats = player.run(source);
   CHECK(stats.frames_processed == 20);
@@ -295,7 +311,7 @@ TEST_CASE("an observer exception stops the run and is rethrown") {
     }
   } observer;
   fakes::Instances inst("{}", {});
-  Player player(inst.estimator, "fake", {}, nullptr, PlayerConfig{}, &observer);
+  Player player(inst.estimator, inst.policies, nullptr, PlayerConfig{}, &observer);
   fakes::Source source(1000, kPeriod, 1);
   CHECK_THROWS_WITH_AS(player.run(source), "disk full", std::runtime_error);
   CHECK(fakes::Estimator::last()->frame_times.size() < 1000);
@@ -304,7 +320,7 @@ TEST_CASE("an observer exception stops the run and is rethrown") {
 TEST_CASE("deferred images are decoded only for frames to be processed") {
   fakes::Instances inst("{}", {R"({"drop": [2, 5, 6]})"});
   fakes::Recorder rec;
-  Player player(inst.estimator, "fake", inst.refs(), nullptr, PlayerConfig{}, &rec);
+  Player player(inst.estimator, inst.policies, nullptr, PlayerConfig{}, &rec);
   fakes::DeferredSource source(10, kPeriod, 1);
   source.unreadable = {8};
   const auto stats = player.run(source);
@@ -331,7 +347,7 @@ TEST_CASE("real time on the virtual clock: losses follow the monitored CPU's fra
   config.mode = crvios::profile::PlayerMode::Realtime;
   config.queue_size = 1;
   config.virtual_clock = true;
-  Player player(inst.estimator, "fake", inst.refs(), &monitor, config, &rec);
+  Player player(inst.estimator, inst.policies, &monitor, config, &rec);
   fakes::DeferredSource source(40, 10000000, 3);
   const auto stats = player.run(source);
   REQUIRE(rec.frames.size() == 40);

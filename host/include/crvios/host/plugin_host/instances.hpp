@@ -79,11 +79,36 @@ struct Decision {
   std::vector<crvios_diagnostic> diagnostics;
 };
 
-class PolicyInstance {
+/// The content of a filled crvios_decision: counts clamped to the
+/// capacities, strings bounded by their buffers (a plugin may forget the NUL).
+Decision to_decision(const crvios_decision& abi);
+
+/// Host-owned buffers of one start/decide call, as policy.h requires.
+class DecisionBuffers {
  public:
   /// Capacities of the change/diagnostic buffers offered to the policy.
   static constexpr uint32_t kChangeCapacity = 32;
   static constexpr uint32_t kDiagnosticCapacity = 32;
+
+  DecisionBuffers();
+  DecisionBuffers(const DecisionBuffers&) = delete;
+  DecisionBuffers& operator=(const DecisionBuffers&) = delete;
+  /// The decision to hand to the policy, pointing into these buffers.
+  crvios_decision& abi() { return abi_; }
+  /// What the policy put there (within these buffers' real capacities,
+  /// whatever it wrote into the capacity fields).
+  Decision decision();
+
+ private:
+  crvios_decision abi_{};
+  crvios_param_change changes_[kChangeCapacity]{};
+  crvios_diagnostic diagnostics_[kDiagnosticCapacity]{};
+};
+
+class PolicyInstance {
+ public:
+  static constexpr uint32_t kChangeCapacity = DecisionBuffers::kChangeCapacity;
+  static constexpr uint32_t kDiagnosticCapacity = DecisionBuffers::kDiagnosticCapacity;
 
   PolicyInstance() = default;
   PolicyInstance(std::shared_ptr<const PluginLibrary> library, const crvios_policy* raw, std::string plugin_id);

@@ -10,16 +10,12 @@
 // already waiting is lost (frames_lost_lag); IMU samples are never lost.
 // Observer callbacks run on the estimator thread, in stream order.
 //
-// Composition at each incoming frame: every policy's decide in order; the
-// frame is dropped if any policy drops it, except while the estimator's
-// status is CRVIOS_TRACKING_INITIALIZING (the drop is then refused and
-// noted); requested changes are applied in policy order through param_set
-// (a refused change is reported, not fatal; a change to the current value is
-// not applied); then frame_done to every policy with the outcome.
-// Counters (the host's, shared by all policies), as seen by decide:
-//   kappa_f = processed frames since the last drop (0 at the start),
-//   kappa_p = incoming frames since the last applied change (0 at the start;
-//             changes at start do not reset it).
+// Composition at each incoming frame: the policy chain's
+// (crvios/host/plugin_host/policy_chain.hpp, the one place of those rules:
+// decide in order, drop unless initializing, a dropped frame changes
+// nothing, changes in policy order, frame_done, the counters kappa_f and
+// kappa_p of Algorithm 1). The player adds the estimator around it: the
+// frame goes to the estimator between the chain's decide and its finish.
 #pragma once
 
 #include <crvios/crvios.h>
@@ -31,6 +27,8 @@
 #include <string>
 #include <vector>
 
+#include "crvios/host/plugin_host/instances.hpp"
+#include "crvios/host/plugin_host/policy_chain.hpp"
 #include "crvios/host/profile/profile.hpp"
 #include "crvios/host/resources/monitor.hpp"
 
@@ -113,11 +111,6 @@ class PlayerObserver {
   virtual void on_message(const std::string& /*message*/) {}
 };
 
-struct PolicyRef {
-  const crvios_policy* raw = nullptr;  ///< not owned
-  std::string id;                      ///< plugin id, for logs
-};
-
 struct PlayerConfig {
   profile::PlayerMode mode = profile::PlayerMode::Offline;
   double rate = 1.0;
@@ -163,9 +156,12 @@ class Player {
  public:
   /// The estimator must be created and its profile parameters set, not
   /// started; the policies created, not started. `monitor` may be null (no
-  /// resource samples; cpu spec = this machine's core count). Nothing is owned.
-  Player(const crvios_estimator* estimator, std::string estimator_id, std::vector<PolicyRef> policies,
+  /// resource samples; cpu spec = this machine's core count). Nothing is
+  /// owned; the instances' plugin ids name them in logs and contexts.
+  Player(plugin_host::EstimatorInstance& estimator, std::vector<plugin_host::PolicyInstance>& policies,
          resources::ResourceMonitor* monitor, PlayerConfig config, PlayerObserver* observer = nullptr);
+  Player(const Player&) = delete;
+  Player& operator=(const Player&) = delete;
 
   /// Starts the policies (their initial changes applied), starts the
   /// estimator, and plays the whole source. Throws crvios::PluginError when
@@ -174,21 +170,20 @@ class Player {
   PlayerStats run(SensorSource& source);
 
   /// Ids of the parameters logged per frame: the canonical ids the estimator
-  /// declares (DESIGN.md order), then its other online parameters.
+  /// declares (CRVIOS_CANONICAL_PARAM_IDS order), then its other online parameters.
   const std::vector<std::string>& logged_params() const { return logged_ids_; }
   /// Every estimator parameter with its value at the end (after run).
   std::vector<std::pair<std::string, double>> final_params() const;
 
  private:
   friend class PlayerLoop;  // the run itself (player.cpp)
-  const crvios_estimator* estimator_;
-  std::string estimator_id_;
-  std::vector<PolicyRef> policies_;
+  plugin_host::EstimatorInstance& estimator_;
+  plugin_host::EstimatorTarget target_;
+  std::vector<plugin_host::InstancePolicy> links_;
+  plugin_host::PolicyChain chain_;
   resources::ResourceMonitor* monitor_;
   PlayerConfig config_;
   PlayerObserver* observer_;
-  std::vector<crvios_param_info> params_;
-  std::vector<double> values_;
   std::vector<std::string> logged_ids_;
   std::vector<size_t> logged_index_;
 };

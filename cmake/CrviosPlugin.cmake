@@ -1,8 +1,10 @@
 # crvios_add_plugin(<target> SOURCES <src>... [LINK <lib>...])
 #
-# Builds a plugin shared library the host can load: hidden visibility (only
-# crvios_entry is exported), no "lib" prefix, placed where the host looks in
-# the build tree and installed beside the host.
+# Builds a plugin shared library the host can load: hidden visibility and a
+# version script (CrviosPluginExports.map) so that only crvios_entry is
+# exported, no "lib" prefix, placed where the host looks in the build tree
+# and installed beside the host.
+set(CRVIOS_PLUGIN_EXPORTS_MAP ${CMAKE_CURRENT_LIST_DIR}/CrviosPluginExports.map)
 function(crvios_add_plugin target)
   cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
   add_library(${target} MODULE ${ARG_SOURCES})
@@ -14,7 +16,8 @@ function(crvios_add_plugin target)
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON
     LIBRARY_OUTPUT_DIRECTORY ${CRVIOS_PLUGIN_OUTPUT_DIR})
-  target_link_options(${target} PRIVATE -Wl,--no-undefined)
+  target_link_options(${target} PRIVATE -Wl,--no-undefined -Wl,--version-script=${CRVIOS_PLUGIN_EXPORTS_MAP})
+  set_target_properties(${target} PROPERTIES LINK_DEPENDS ${CRVIOS_PLUGIN_EXPORTS_MAP})
   crvios_warnings(${target})
   install(TARGETS ${target} LIBRARY DESTINATION ${CRVIOS_PLUGIN_INSTALL_DIR})
 endfunction()

@@ -1,6 +1,8 @@
 # Code shared by the estimator plugins (msckf, vins, okvis): camera models,
 # feature front-end (camera/, frontend/), IMU propagation, geometry and
-# triangulation (imu/, geometry/, triangulation/). A static PIC library
+# triangulation (imu/, geometry/, triangulation/), and the glue between the
+# SDK and an estimator (plugin/: calibration, images, canonical parameters,
+# state and statistics out, config). A static PIC library
 # linked into each plugin; hidden visibility so that nothing of it leaks out
 # of a plugin's .so besides crvios_entry.
 file(GLOB_RECURSE crvios_common_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
@@ -10,7 +12,8 @@ target_include_directories(crvios_estimator_common PUBLIC ${CMAKE_CURRENT_SOURCE
 # No Ceres here until code in it uses Ceres: linking it made every plugin
 # load glog/gflags, whose never-freed registries LeakSanitizer reports once
 # the host unloads the plugin.
-target_link_libraries(crvios_estimator_common PUBLIC crvios::plugin_api Eigen3::Eigen ${OpenCV_LIBS})
+target_link_libraries(crvios_estimator_common PUBLIC crvios::plugin_api Eigen3::Eigen ${OpenCV_LIBS}
+  nlohmann_json::nlohmann_json)
 set_target_properties(crvios_estimator_common PROPERTIES
   POSITION_INDEPENDENT_CODE ON
   C_VISIBILITY_PRESET hidden

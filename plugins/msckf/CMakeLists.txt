@@ -12,4 +12,4 @@ set_target_properties(msckf_core PROPERTIES
   VISIBILITY_INLINES_HIDDEN ON)
 crvios_warnings(msckf_core)
 
-crvios_add_plugin(msckf SOURCES src/plugin.cpp LINK msckf_core nlohmann_json::nlohmann_json)
+crvios_add_plugin(msckf SOURCES src/plugin.cpp LINK msckf_core)

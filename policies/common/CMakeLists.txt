@@ -6,11 +6,10 @@ target_link_libraries(crvios_policy_common PUBLIC crvios::plugin_api)
 set_target_properties(crvios_policy_common PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 crvios_warnings(crvios_policy_common)
 
-set(CRVIOS_POLICY_EXPORTS_MAP ${CMAKE_CURRENT_SOURCE_DIR}/exports.map CACHE INTERNAL "")
-
 # crvios_add_policy(<name> LOGIC <src>... [LINK <lib>...]): the policy's logic
 # as a static library crvios_policy_<name>_logic (linked by the unit tests)
-# and the loadable plugin crvios_<name>.so built from plugin.cpp.
+# and the loadable plugin crvios_<name>.so built from plugin.cpp (exports
+# only crvios_entry: crvios_add_plugin's version script).
 function(crvios_add_policy name)
   cmake_parse_arguments(ARG "" "" "LOGIC;LINK" ${ARGN})
   add_library(crvios_policy_${name}_logic STATIC ${ARG_LOGIC})
@@ -19,6 +18,4 @@ function(crvios_add_policy name)
   set_target_properties(crvios_policy_${name}_logic PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
   crvios_warnings(crvios_policy_${name}_logic)
   crvios_add_plugin(${name} SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/plugin.cpp LINK crvios_policy_${name}_logic)
-  target_link_options(${name} PRIVATE -Wl,--version-script=${CRVIOS_POLICY_EXPORTS_MAP})
-  set_target_properties(${name} PROPERTIES LINK_DEPENDS ${CRVIOS_POLICY_EXPORTS_MAP})
 endfunction()

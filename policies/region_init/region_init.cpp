@@ -1,9 +1,13 @@
 #include "region_init.hpp"
 
+#include "table_files.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 
 namespace crvios::policies {
 
@@ -61,8 +65,8 @@ CoefficientTable parse_coefficient_table(const std::string& json_text, const std
   if (!t.is_object()) bad(path, "expected an object {\"nu_unit\", \"regions\"}, found " + found(t));
   CoefficientTable table;
   for (auto it = t.begin(); it != t.end(); ++it)
-    if (it.key() != "nu_unit" && it.key() != "regions")
-      bad(path + "/" + it.key(), "unknown key (expected nu_unit, regions)");
+    if (it.key() != "nu_unit" && it.key() != "regions" && it.key() != "_comment")
+      bad(path + "/" + it.key(), "unknown key (expected nu_unit, regions, _comment)");
   if (t.contains("nu_unit")) {
     const json& u = t["nu_unit"];
     if (u == "MHz") table.nu_scale = 1000.0;
@@ -144,6 +148,31 @@ std::vector<InitialValue> compute_initial(const CoefficientTable& table, Region 
   return values;
 }
 
+namespace {
+
+CoefficientTable load_table_file(const std::string& file, const std::string& config_path) {
+  const std::string text = read_table_file(file, config_path);
+  try {
+    return parse_coefficient_table(text, "");
+  } catch (const sdk::ConfigError& e) {
+    // Say which file is malformed, then where in it (the JSON path).
+    std::string inner = e.what();
+    for (const std::string prefix : {"region_init config ", ": "})
+      if (inner.rfind(prefix, 0) == 0) inner = inner.substr(prefix.size());
+    throw sdk::ConfigError("region_init table file " + file + " (config " + config_path + "): " + inner);
+  }
+}
+
+std::string string_key(const json& c, const char* key) {
+  if (!c[key].is_string() || c[key].get<std::string>().empty())
+    bad(std::string("/") + key, "expected a non-empty string, found " + found(c[key]));
+  return c[key].get<std::string>();
+}
+
+std::string absolute(const std::string& path) { return std::filesystem::absolute(path).lexically_normal().string(); }
+
+}  // namespace
+
 RegionInit::RegionInit(const crvios_policy_config& config) : sdk::Policy(config) {
   r1_max_ = declare_param({"r1_max_ghz", "R1/R2 boundary: R1 below this nu_max", "GHz", 0.1, 10.0, 1.2, false, false});
   r2_max_ = declare_param({"r2_max_ghz", "R2/R3 boundary: R3 above this nu_max", "GHz", 0.1, 10.0, 2.1, false, false});
@@ -155,20 +184,48 @@ RegionInit::RegionInit(const crvios_policy_config& config) : sdk::Policy(config)
   }
   if (!c.is_object()) bad("", "expected an object, found " + found(c));
   for (auto it = c.begin(); it != c.end(); ++it)
-    if (it.key() != "table" && it.key() != "tables") bad("/" + it.key(), "unknown key (expected table, tables)");
+    if (it.key() != "table" && it.key() != "tables" && it.key() != "table_file" && it.key() != "table_dir")
+      bad("/" + it.key(), "unknown key (expected table, tables, table_file, table_dir)");
   // No tables at all (e.g. "{}") is a policy that only reports the region;
   // tables that are present must be valid.
-  if (!c.contains("tables")) return;
-  if (!c["tables"].is_object() || c["tables"].empty())
-    bad("/tables", "expected an object {<estimator id>: <coefficient table>} with at least one table, found " +
-                       found(c["tables"]));
-  for (auto it = c["tables"].begin(); it != c["tables"].end(); ++it)
-    tables_[it.key()] = parse_coefficient_table(it.value().dump(), "/tables/" + it.key());
-  if (c.contains("table")) {
-    if (!c["table"].is_string()) bad("/table", "expected a table name, found " + found(c["table"]));
-    table_name_ = c["table"].get<std::string>();
-    if (tables_.count(table_name_) == 0) bad("/table", "no table named \"" + table_name_ + "\" in /tables");
+  if (c.contains("tables")) {
+    if (!c["tables"].is_object() || c["tables"].empty())
+      bad("/tables", "expected an object {<estimator id>: <coefficient table>} with at least one table, found " +
+                         found(c["tables"]));
+    for (auto it = c["tables"].begin(); it != c["tables"].end(); ++it)
+      tables_[it.key()] = parse_coefficient_table(it.value().dump(), "/tables/" + it.key());
   }
+  if (c.contains("table_file")) {
+    if (c.contains("table")) bad("/table_file", "give either table (a name) or table_file (a path), not both");
+    // Relative to the working directory, like a path on the command line.
+    const std::string file = absolute(string_key(c, "table_file"));
+    table_name_ = file;
+    tables_[table_name_] = load_table_file(file, "/table_file");
+  }
+  if (c.contains("table_dir") && !c.contains("table"))
+    bad("/table_dir", "names where the table given by table is looked for; table is missing");
+  if (!c.contains("table")) return;
+  table_name_ = string_key(c, "table");
+  if (tables_.count(table_name_) > 0) return;  // an inline table of that name
+  const bool plain = std::all_of(table_name_.begin(), table_name_.end(), [](char ch) {
+    return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.';
+  });
+  if (!plain || table_name_[0] == '.')
+    bad("/table", "a table name is letters, digits, '_', '-', '.' (for a path use table_file), found " +
+                      found(c["table"]));
+  const std::vector<std::string> dirs =
+      c.contains("table_dir") ? std::vector<std::string>{absolute(string_key(c, "table_dir"))} : default_table_dirs();
+  std::string searched;
+  for (const std::string& dir : dirs) {
+    const std::string file = dir + "/" + table_name_ + ".json";
+    if (std::filesystem::is_regular_file(file)) {
+      tables_[table_name_] = load_table_file(file, "/table");
+      return;
+    }
+    searched += (searched.empty() ? "" : ", ") + file;
+  }
+  bad("/table", "no table named \"" + table_name_ + "\"" + (c.contains("tables") ? " in /tables" : "") +
+                    " and no table file " + (searched.empty() ? "(the plugin's folder is unknown)" : searched));
 }
 
 int32_t RegionInit::on_start(const crvios_policy_context& context, crvios_decision& initial) {

@@ -1,12 +1,16 @@
 // region_init: the paper's ComputeInitialParameters(CPU_spec). Classifies
 // the CPU into R1/R2/R3 and evaluates, per region, polynomials in nu_max
-// from a coefficient table that is data of the profile (config.tables).
+// from a coefficient table: a file of tables/ chosen by name, a file by
+// path, or inline in the config (policies/README.md has the rules).
 //
 // config:
-//   {"table": "<name>",                    optional; default: the estimator's id
-//    "tables": {"<name>": {
-//        "nu_unit": "MHz" | "GHz",         unit of nu in the polynomials (paper: MHz)
-//        "regions": {"R1": {<param id>: <output>, ...}, "R2": {...}, "R3": {...}}}}}
+//   {"table": "<name>",                    inline tables.<name>, else <table_dir>/<name>.json
+//    "table_dir": "<folder>",              default: the tables installed with the plugin
+//    "table_file": "<path>",               instead of table: that file
+//    "tables": {"<name>": <table>}}        inline; without table, the estimator's id picks one
+//   <table> = {"nu_unit": "MHz" | "GHz",   unit of nu in the polynomials (paper: MHz)
+//              "regions": {"R1": {<param id>: <output>, ...}, "R2": {...}, "R3": {...}},
+//              "_comment": "..."}          optional
 //   <output> = [c0, c1, c2, ...]          value = c0 + c1*nu + c2*nu^2 ...
 //            | {"poly": [c0, ...], "per_cell": true}
 //              per_cell: the polynomial gives a count per detection-grid cell;
@@ -22,8 +26,9 @@
 // region's interval (only matters for a single-core CPU faster than 1.2 GHz,
 // which is R1 by its core count).
 //
-// Without "tables" (config "{}") it only reports the region. With tables,
-// one must match (config.table or the estimator's id), else start fails.
+// Without any table (config "{}") it only reports the region. With tables,
+// one must match (config.table or the estimator's id), else start fails; a
+// named or given file that is missing or malformed fails at construction.
 // Emits, at start, one change per table output whose parameter the
 // estimator declares (other outputs are reported as skipped), fitted to the
 // declared bounds and rounded for integer parameters.
@@ -80,7 +85,7 @@ class RegionInit : public sdk::Policy {
   Region region() const { return region_; }
 
  private:
-  std::string table_name_;  ///< "" = the estimator's id
+  std::string table_name_;  ///< "" = the estimator's id; a file's absolute path for table_file
   std::map<std::string, CoefficientTable> tables_;
   size_t r1_max_, r2_max_;
   Region region_ = Region::R1;

@@ -1,6 +1,9 @@
 # Test plugins.
 #  - crvios_c_examples (plain C11, -pedantic): estimator imu_dead_reckoning and
 #    policy fixed_decimation; a regular plugin, listed by `crvios plugins`.
+#  - crvios_glue_example (C++): estimator mono_example, the smallest
+#    estimator on the shared estimator glue (plugins/common .../plugin/); a
+#    regular plugin, so the conformance suite runs on it.
 #  - crvios_broken, crvios_broken_policy, crvios_abi2_only: faulty fixtures
 #    (an estimator, a policy, an ABI-2-only library) for the conformance
 #    suite and the loader tests, built OUTSIDE the plugin directory (and
@@ -10,6 +13,8 @@ crvios_add_plugin(c_examples SOURCES
   LINK m)
 set_target_properties(c_examples PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(c_examples PRIVATE -pedantic)
+
+crvios_add_plugin(glue_example SOURCES glue_example/mono_example.cpp LINK crvios::estimator_common)
 
 set(CRVIOS_BROKEN_PLUGIN_DIR ${CMAKE_BINARY_DIR}/tests/broken_plugins CACHE INTERNAL "faulty test plugins")
 function(crvios_add_broken_fixture target)
@@ -23,7 +28,7 @@ endfunction()
 crvios_add_broken_fixture(broken broken/broken.c)
 crvios_add_broken_fixture(broken_policy broken/broken_policy.c)
 crvios_add_broken_fixture(abi2_only broken/abi2_only.c)
-add_custom_target(crvios_test_plugins DEPENDS c_examples broken broken_policy abi2_only)
+add_custom_target(crvios_test_plugins DEPENDS c_examples glue_example broken broken_policy abi2_only)
 
 # The ABI headers compile on their own as C11 and as C++17 with
 # -Wall -Wextra -pedantic -Werror (always, whatever CRVIOS_WERROR says): one

@@ -7,6 +7,7 @@
 #include <crvios/crvios.h>
 
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <vector>
 

@@ -3,8 +3,6 @@
 #include <dlfcn.h>
 #include <doctest/doctest.h>
 
-#include <fstream>
-#include <nlohmann/json.hpp>
 #include <string>
 
 #include "harness.hpp"
@@ -107,11 +105,9 @@ TEST_CASE("ABI: delta_thresholds drops on a resource sample and adapts parameter
 
 TEST_CASE("ABI: region_init sets the initial parameters; a bad config is refused with a reason") {
   Library l("region_init");
-  std::ifstream f(CRVIOS_POLICY_SOURCE_DIR "/region_init/paper_tables.json");
-  nlohmann::json c;
-  c["tables"] = nlohmann::json::parse(f)["tables"];
-  const std::string text = c.dump();
-  const crvios_policy* p = l.create("region_init", text.c_str());
+  // By name: the plugin finds tables/msckf-paper.json in the build tree
+  // beside its own library (the paper's S-MSCKF table as printed).
+  const crvios_policy* p = l.create("region_init", R"({"table": "msckf-paper"})");
   test::Estimator e;  // 2 x 1.7 GHz
   const crvios_policy_context ctx = e.context();
   test::Decision init;

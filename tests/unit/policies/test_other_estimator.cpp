@@ -34,11 +34,10 @@ test::Estimator other_vio() {
 }
 
 std::string msckf_table_for(const std::string& estimator_table) {
-  std::ifstream f(CRVIOS_POLICY_SOURCE_DIR "/region_init/paper_tables.json");
+  std::ifstream f(CRVIOS_POLICY_SOURCE_DIR "/region_init/tables/msckf-paper.json");
   REQUIRE(f.good());
-  nlohmann::json all = nlohmann::json::parse(f);
   nlohmann::json c;
-  c["tables"] = all["tables"];
+  c["tables"]["msckf"] = nlohmann::json::parse(f);
   c["table"] = estimator_table;
   return c.dump();
 }

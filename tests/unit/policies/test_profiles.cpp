@@ -1,6 +1,6 @@
-// The CRVIOS profiles carry the paper's S-MSCKF table for region_init (its
-// Phi rescaled to msckf's feature budget) and valid parameters for the two
-// online policies.
+// The CRVIOS profiles name region_init's msckf table (the paper's S-MSCKF
+// table with its Phi rescaled to msckf's feature budget) and carry valid
+// parameters for the two online policies.
 #include <doctest/doctest.h>
 
 #include <fstream>
@@ -22,7 +22,11 @@ nlohmann::json profile(const std::string& name) {
 
 template <class P>
 std::unique_ptr<P> from_section(const nlohmann::json& section) {
-  const std::string config = section.contains("config") ? section["config"].dump() : "{}";
+  nlohmann::json c = section.contains("config") ? section["config"] : nlohmann::json::object();
+  // The logic is linked into this test, not loaded from the plugin library
+  // that finds the installed tables beside itself: point it at the sources.
+  if (c.contains("table")) c["table_dir"] = CRVIOS_POLICY_SOURCE_DIR "/region_init/tables";
+  const std::string config = c.dump();
   auto p = std::make_unique<P>(test::config(config.c_str()));
   if (section.contains("params"))
     for (auto it = section["params"].begin(); it != section["params"].end(); ++it)
@@ -40,6 +44,7 @@ TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in or
     CHECK(j["policies"][0]["plugin"] == "region_init");
     CHECK(j["policies"][1]["plugin"] == "agility_dropper");
     CHECK(j["policies"][2]["plugin"] == "delta_thresholds");
+    CHECK(j["policies"][0]["config"] == nlohmann::json{{"table", "msckf"}});  // by name, no inline copy
     auto region = from_section<crvios::policies::RegionInit>(j["policies"][0]);
     auto agility = from_section<crvios::policies::AgilityDropper>(j["policies"][1]);
     auto delta = from_section<crvios::policies::DeltaThresholds>(j["policies"][2]);

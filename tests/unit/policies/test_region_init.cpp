@@ -2,6 +2,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <fstream>
 
 #include "harness.hpp"
@@ -13,15 +14,27 @@ using crvios::policies::RegionInit;
 
 namespace {
 
-/// {"tables": ...} of the paper's tables, as a profile carries them.
-std::string paper_config(const std::string& extra = "") {
-  std::ifstream f(CRVIOS_POLICY_SOURCE_DIR "/region_init/paper_tables.json");
-  REQUIRE(f.good());
-  nlohmann::json all = nlohmann::json::parse(f);
+const std::string kTables = CRVIOS_POLICY_SOURCE_DIR "/region_init/tables";
+
+/// Config naming a table of the source tree's tables folder (the unit test
+/// links the logic, not the plugin library that finds its folder itself).
+std::string named(const std::string& table) {
   nlohmann::json c;
-  c["tables"] = all["tables"];
-  if (!extra.empty()) c["table"] = extra;
+  c["table"] = table;
+  c["table_dir"] = kTables;
   return c.dump();
+}
+
+/// The paper's tables as printed: S-MSCKF (msckf-paper.json) for the
+/// harness's default estimator, else the one named like the estimator.
+std::string paper_config(const std::string& estimator = "msckf") {
+  return named(estimator == "msckf" ? "msckf-paper" : estimator);
+}
+
+nlohmann::json table_json(const std::string& name) {
+  std::ifstream f(kTables + "/" + name + ".json");
+  REQUIRE(f.good());
+  return nlohmann::json::parse(f);
 }
 
 struct Started {
@@ -78,7 +91,7 @@ TEST_CASE("region_init: S-MSCKF table on the i3-4010U (2 x 1.7 GHz, R2)") {
   CHECK(s.initial.d.change_count == 4);
   CHECK(s.initial.diag("region") == 2);
   CHECK(s.initial.diag("table.frontend.max_features") == doctest::Approx(92.2));
-  CHECK(s.initial.reason().find("R2 (2 cores, nu_max 1.7 GHz), table msckf") == 0);
+  CHECK(s.initial.reason().find("R2 (2 cores, nu_max 1.7 GHz), table msckf-paper:") == 0);
 }
 
 TEST_CASE("region_init: S-MSCKF table on the Raspberry Pi 4B (4 x 1.5 GHz, R2)") {
@@ -120,7 +133,7 @@ TEST_CASE("region_init: VINS-Mono and OKVIS tables, only declared parameters") {
                  test::param("backend.window_size", 4, 20, 10, true, false),
                  test::param("backend.max_iterations", 1, 20, 8, true, false)};
   vins.reset_values();
-  const Started v = start(vins, paper_config());
+  const Started v = start(vins, paper_config("vins"));
   CHECK(change(v, "backend.window_size") == 8);      // 16.4 - 0.0153*1700 + 5.952e-6*1700^2 = 7.59
   CHECK(change(v, "frontend.max_features") == 90);   // 0.1*1700 - 80
   CHECK(change(v, "backend.max_iterations") == 4);
@@ -132,7 +145,7 @@ TEST_CASE("region_init: VINS-Mono and OKVIS tables, only declared parameters") {
                   test::param("backend.keyframe_window", 2, 10, 5, true, false),
                   test::param("backend.max_iterations", 1, 20, 10, true, false)};
   okvis.reset_values();
-  const Started o = start(okvis, paper_config());
+  const Started o = start(okvis, paper_config("okvis"));
   CHECK(change(o, "backend.keyframe_window") == 5);
   CHECK(change(o, "frontend.max_features") == 109);  // 0.078*1700 - 23.33 = 109.27
   CHECK(change(o, "backend.max_iterations") == 4);   // 4.35
@@ -142,7 +155,7 @@ TEST_CASE("region_init: VINS-Mono and OKVIS tables, only declared parameters") {
   // config.table chooses the table whatever the estimator's id.
   test::Estimator other = board(8, 3.5);
   other.id = "my_filter";
-  const Started chosen = start(other, paper_config("msckf"));
+  const Started chosen = start(other, named("msckf-paper"));
   CHECK(chosen.status == CRVIOS_OK);
   CHECK(change(chosen, "frontend.max_features") == 150);
 }
@@ -150,7 +163,9 @@ TEST_CASE("region_init: VINS-Mono and OKVIS tables, only declared parameters") {
 TEST_CASE("region_init: configuration errors") {
   test::Estimator unknown = board(2, 1.7);
   unknown.id = "rovio";
-  CHECK(start(unknown, paper_config()).status == CRVIOS_ERR_BAD_CONFIG);
+  nlohmann::json inline_tables;
+  inline_tables["tables"]["msckf"] = table_json("msckf-paper");
+  CHECK(start(unknown, inline_tables.dump()).status == CRVIOS_ERR_BAD_CONFIG);
 
   auto error_of = [](const char* json) -> std::string {
     try {
@@ -170,9 +185,68 @@ TEST_CASE("region_init: configuration errors") {
             .find("per_cell output needs frontend.grid_rows") != std::string::npos);
   CHECK(error_of(R"({"tables": {"x": {"nu_unit": "kHz", "regions": {}}}})") ==
         "region_init config /tables/x/nu_unit: expected \"MHz\" or \"GHz\", found \"kHz\"");
-  CHECK(error_of(R"({"tabels": {}})") == "region_init config /tabels: unknown key (expected table, tables)");
-  CHECK(error_of(R"({"table": "y", "tables": {"x": {"regions": {"R1": {}, "R2": {}, "R3": {}}}}})") ==
-        "region_init config /table: no table named \"y\" in /tables");
+  CHECK(error_of(R"({"tabels": {}})") ==
+        "region_init config /tabels: unknown key (expected table, tables, table_file, table_dir)");
+  const std::string dir_json = nlohmann::json(kTables).dump();
+  CHECK(error_of((R"({"table": "y", "table_dir": )" + dir_json + R"(, "tables": {"x": {"regions": {"R1": {}, "R2": {}, "R3": {}}}}})").c_str()) ==
+        "region_init config /table: no table named \"y\" in /tables and no table file " + kTables + "/y.json");
+  CHECK(error_of(R"({"table": "../profiles/msckf"})").find("region_init config /table: a table name is letters") == 0);
+  CHECK(error_of(R"({"table_dir": "/tmp"})") ==
+        "region_init config /table_dir: names where the table given by table is looked for; table is missing");
+  CHECK(error_of(R"({"table": "msckf", "table_file": "/x.json"})") ==
+        "region_init config /table_file: give either table (a name) or table_file (a path), not both");
+}
+
+TEST_CASE("region_init: tables by name, by file, inline; the file's errors name its path") {
+  // msckf.json: the paper's S-MSCKF table with Phi x 150/80, as the CRVIOS
+  // profiles use it: 4.61 x 1.875 = 8.64 per cell x 20 on the i3.
+  const Started by_name = start(board(2, 1.7), named("msckf"));
+  REQUIRE(by_name.status == CRVIOS_OK);
+  CHECK(change(by_name, "frontend.max_features") == 173);
+  CHECK(change(by_name, "frontend.grid_rows") == 4);
+  CHECK(change(by_name, "backend.max_iterations") == 3);
+
+  // An inline table of the requested name wins over the file.
+  nlohmann::json c;
+  c["table"] = "msckf";
+  c["table_dir"] = kTables;
+  c["tables"]["msckf"] = table_json("msckf-paper");  // with its _comment
+  CHECK(change(start(board(2, 1.7), c.dump()), "frontend.max_features") == 92);
+
+  // A file by path, absolute or relative to the working directory.
+  const std::string file = kTables + "/vins.json";
+  test::Estimator vins = board(2, 1.7);
+  vins.id = "my_vins";
+  vins.params = {test::param("frontend.max_features", 20, 400, 150, true, true)};
+  vins.reset_values();
+  nlohmann::json by_file;
+  by_file["table_file"] = file;
+  CHECK(change(start(vins, by_file.dump()), "frontend.max_features") == 90);
+  by_file["table_file"] = std::filesystem::relative(file).string();
+  CHECK(change(start(vins, by_file.dump()), "frontend.max_features") == 90);
+
+  auto error_of = [](const nlohmann::json& config) -> std::string {
+    try {
+      RegionInit p(test::config(config.dump().c_str()));
+    } catch (const crvios::sdk::ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::filesystem::path tmp = std::filesystem::path(CRVIOS_TEST_TMP_DIR) / "region_init";
+  std::filesystem::create_directories(tmp);
+  const std::string missing = (tmp / "absent.json").string();
+  CHECK(error_of({{"table_file", missing}}).find("region_init config /table_file: cannot read table file " + missing) ==
+        0);
+  const std::string broken = (tmp / "broken.json").string();
+  std::ofstream(broken) << R"({"nu_unit": "MHz", "regions": {"R1": {}, "R2": {}}})";
+  CHECK(error_of({{"table_file", broken}}) == "region_init table file " + broken +
+                                                  " (config /table_file): /regions/R3: required (every CPU falls in one "
+                                                  "of R1, R2, R3)");
+  const std::string not_json = (tmp / "broken.json").string();
+  std::ofstream(not_json) << "{\"regions\": ";
+  CHECK(error_of({{"table", "broken"}, {"table_dir", tmp.string()}})
+            .find("region_init table file " + not_json + " (config /table): not JSON") == 0);
 }
 
 TEST_CASE("region_init: without tables it reports the region and sets nothing") {

@@ -16,6 +16,7 @@
 // and position variances never shrink from visual updates.
 #pragma once
 
+#include <crvios/common/imu/nav_state.hpp>
 #include <crvios/common/imu/propagation.hpp>
 
 #include <Eigen/Core>
@@ -63,14 +64,8 @@ struct FeatureMeasurement {
   bool stereo = false;
 };
 
-struct ImuState {
-  int64_t t_ns = 0;
-  Eigen::Quaterniond q_w_i = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d p_w_i = Eigen::Vector3d::Zero();
-  Eigen::Vector3d v_w_i = Eigen::Vector3d::Zero();
-  Eigen::Vector3d b_g = Eigen::Vector3d::Zero();
-  Eigen::Vector3d b_a = Eigen::Vector3d::Zero();
-};
+/// The filter's IMU state is the shared navigation state.
+using ImuState = common::NavState;
 
 /// What one frame's update did.
 struct UpdateReport {

@@ -1,0 +1,85 @@
+#include "crvios/common/plugin/estimator_plugin.hpp"
+
+#include <crvios/common/plugin/config.hpp>
+#include <crvios/params.h>
+
+#include <exception>
+#include <utility>
+
+namespace crvios::common::plugin {
+
+EstimatorPlugin::EstimatorPlugin(const crvios_estimator_config& config, PluginSetup setup)
+    : Estimator(config),
+      setup_(std::move(setup)),
+      config_(parse_config(config.config_json, setup_.config_keys, setup_.id)),
+      rig_(rig_from_abi(calibration(), setup_.cameras, setup_.id)) {
+  check_imu_calibration(calibration().imu, setup_.id);
+}
+
+FrontendParams EstimatorPlugin::declare_frontend(const FrontendBounds& b) {
+  FrontendParams p{};
+  p.max_features = declare_canonical(CRVIOS_PARAM_FRONTEND_MAX_FEATURES, b.max_features);
+  p.grid_rows = declare_canonical(CRVIOS_PARAM_FRONTEND_GRID_ROWS, b.grid_rows);
+  p.grid_cols = declare_canonical(CRVIOS_PARAM_FRONTEND_GRID_COLS, b.grid_cols);
+  p.image_scale = declare_canonical(CRVIOS_PARAM_FRONTEND_IMAGE_SCALE, b.image_scale);
+  const CanonicalBounds& f = b.fast_threshold;
+  p.fast_threshold = declare_param({kFastThresholdId, f.name.empty() ? "FAST corner threshold" : f.name, "",
+                                    f.min_value, f.max_value, f.default_value, true, f.online});
+  return p;
+}
+
+TrackerParams EstimatorPlugin::tracker_params(const FrontendParams& p, TrackerParams base) const {
+  base.max_features = static_cast<int>(param(p.max_features));
+  base.grid_rows = static_cast<int>(param(p.grid_rows));
+  base.grid_cols = static_cast<int>(param(p.grid_cols));
+  base.image_scale = param(p.image_scale);
+  base.fast_threshold = static_cast<int>(param(p.fast_threshold));
+  return base;
+}
+
+int32_t EstimatorPlugin::make_tracker(const TrackerParams& params, std::unique_ptr<StereoTracker>& out) {
+  try {
+    out = std::make_unique<StereoTracker>(rig_.cam0, rig_.cam1, rig_.T_c1_c0(), params);
+  } catch (const std::exception& e) {
+    return fail(id() + ": front-end refused its parameters: " + e.what(), CRVIOS_ERR_BAD_CONFIG);
+  }
+  return CRVIOS_OK;
+}
+
+bool EstimatorPlugin::apply_frontend_change(const FrontendParams& p, size_t index, double value,
+                                            StereoTracker& tracker) {
+  // Only Phi is online in the shared tracker; the others shape its grid and
+  // pyramids at construction.
+  if (index != p.max_features) return false;
+  tracker.set_max_features(static_cast<int>(value));
+  return true;
+}
+
+int32_t EstimatorPlugin::on_frame(const crvios_frame& frame) {
+  FrameImages images;
+  const std::string missing = wrap_frame(frame, rig_.stereo(), images);
+  if (!missing.empty()) return fail(id() + ": " + missing, CRVIOS_ERR_INVALID_ARGUMENT);
+  crvios_frame_stats stats = blank_frame_stats(frame.t_ns);
+  const int32_t status = process(images, stats);
+  if (status >= 0) {
+    stats_ = stats;
+    have_stats_ = true;
+  }
+  return status;
+}
+
+int32_t EstimatorPlugin::on_state(crvios_state& out) {
+  out.status = started() ? tracking_status() : CRVIOS_TRACKING_INITIALIZING;
+  const std::optional<StateEstimate> e = started() ? estimate() : std::nullopt;
+  if (!e) return CRVIOS_NOT_READY;
+  fill_state(*e, out);
+  return CRVIOS_OK;
+}
+
+int32_t EstimatorPlugin::on_frame_stats(crvios_frame_stats& out) {
+  if (!have_stats_) return CRVIOS_NOT_READY;
+  out = stats_;
+  return CRVIOS_OK;
+}
+
+}  // namespace crvios::common::plugin

@@ -15,7 +15,7 @@
 #include <cmath>
 
 using namespace crvios::sim;
-using crvios::common::CameraModel;
+using crvios::core::CameraModel;
 
 namespace {
 

@@ -1,20 +1,13 @@
 #include "crvios/host/plugin_host/policy_chain.hpp"
 
 #include <cstring>
-#include <sstream>
 
 #include "crvios/host/error.hpp"
+#include "crvios/host/number_text.hpp"
 
 namespace crvios::plugin_host {
 
 namespace {
-
-std::string number_text(double x) {
-  std::ostringstream s;
-  s.precision(10);
-  s << x;
-  return s.str();
-}
 
 void append(std::string& list, const char* separator, const std::string& item) {
   list += (list.empty() ? "" : separator) + item;

@@ -1,22 +1,13 @@
 #include "crvios/host/profile/param_check.hpp"
 
 #include <cmath>
-#include <sstream>
 
 #include "crvios/host/error.hpp"
+#include "crvios/host/number_text.hpp"
 #include "profile/json_check.hpp"
 #include "profile/suggest.hpp"
 
 namespace crvios::profile {
-
-namespace {
-std::string number_text(double x) {
-  std::ostringstream s;
-  s.precision(10);
-  s << x;
-  return s.str();
-}
-}  // namespace
 
 std::vector<Issue> check_params(const PluginSection& section, const std::vector<crvios_param_info>& declared,
                                 const std::string& file) {

@@ -3,10 +3,10 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "crvios/host/error.hpp"
+#include "crvios/host/number_text.hpp"
 
 namespace crvios::run {
 
@@ -64,15 +64,6 @@ void RunLog::on_start(const std::vector<std::string>& logged_params) {
   header_written_ = true;
 }
 
-namespace {
-std::string number(double x) {
-  std::ostringstream s;
-  s.precision(10);
-  s << x;
-  return s.str();
-}
-}  // namespace
-
 std::string RunLog::format_row(const FrameRecord& r) {
   std::string row;
   auto add = [&](const std::string& field) { row += (row.empty() ? "" : ",") + field; };
@@ -96,10 +87,10 @@ std::string RunLog::format_row(const FrameRecord& r) {
   add(r.frame_cpu_ns >= 0 ? std::to_string(r.frame_cpu_ns) : std::string());
   add(std::to_string(r.kappa_f));
   add(std::to_string(r.kappa_p));
-  for (double v : r.param_values) add(number(v));
+  for (double v : r.param_values) add(number_text(v));
   add(csv_field(r.changes));
-  add(r.has_resource ? number(r.resource.core_usage_percent) : std::string());
-  add(r.has_resource ? number(r.resource.process_usage_percent) : std::string());
+  add(r.has_resource ? number_text(r.resource.core_usage_percent) : std::string());
+  add(r.has_resource ? number_text(r.resource.process_usage_percent) : std::string());
   add(r.stress_active ? "1" : "0");
   add(csv_field(r.diagnostics));
   return row;

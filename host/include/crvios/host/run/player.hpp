@@ -1,6 +1,6 @@
 // The player: feeds a time-ordered sensor stream to one estimator and the
-// ordered policies of a profile, composes the policies' decisions (DESIGN.md
-// "Playing a sequence"; policy.h) and reports every frame to an observer.
+// ordered policies of a profile, composes the policies' decisions (policy.h,
+// through the policy chain) and reports every frame to an observer.
 //
 // Threads: the estimator and the policies run on the player's own estimator
 // thread (pinned through the ResourceMonitor); the calling thread reads the

@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -19,8 +20,9 @@ std::vector<std::string> default_table_dirs() {
   std::string lib_dir = info.dli_fname;
   const size_t slash = lib_dir.rfind('/');
   lib_dir = slash == std::string::npos ? "." : lib_dir.substr(0, slash);
-  std::vector<std::string> dirs{lib_dir + "/" CRVIOS_REGION_TABLES_FROM_BUILD_PLUGIN_DIR};
-  const std::string installed = lib_dir + "/" CRVIOS_REGION_TABLES_FROM_INSTALL_PLUGIN_DIR;
+  auto normal = [](const std::string& path) { return std::filesystem::path(path).lexically_normal().string(); };
+  std::vector<std::string> dirs{normal(lib_dir + "/" CRVIOS_REGION_TABLES_FROM_BUILD_PLUGIN_DIR)};
+  const std::string installed = normal(lib_dir + "/" CRVIOS_REGION_TABLES_FROM_INSTALL_PLUGIN_DIR);
   if (installed != dirs[0]) dirs.push_back(installed);
   return dirs;
 }

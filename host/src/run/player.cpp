@@ -125,6 +125,7 @@ Player::Player(const crvios_estimator* estimator, std::string estimator_id, std:
       config_(config),
       observer_(observer) {
   if (estimator_ == nullptr) throw PluginError("player: no estimator");
+  stage_times_ = plugin_host::StageTimes(estimator_);
   if (config_.queue_size == 0) config_.queue_size = 1;
   const uint32_t n = estimator_->param_count(estimator_);
   for (uint32_t i = 0; i < n; ++i) {
@@ -221,6 +222,9 @@ class PlayerLoop {
       throw PluginError("estimator " + p_.estimator_id_ + " refused to start (" + status_text(rc) + "): " +
                         error_text(p_.estimator_));
     if (p_.observer_ != nullptr) p_.observer_->on_start(p_.logged_ids_);
+    if (p_.observer_ != nullptr) p_.observer_->on_stages(p_.stage_times_.names());
+    if (!p_.stage_times_.problem().empty())
+      message(p_.estimator_id_ + ": " CRVIOS_EXT_STAGE_TIMES " not used: " + p_.stage_times_.problem());
   }
 
   /// The estimator thread.
@@ -477,6 +481,7 @@ class PlayerLoop {
         record.has_stats = true;
         record.stats = frame_stats;
       }
+      if (rc >= 0) p_.stage_times_.frame_times(event.t_ns, record.stage_ns);
       crvios_state state{};
       state.struct_size = sizeof state;
       const int32_t src = p_.estimator_->get_state(p_.estimator_, &state);

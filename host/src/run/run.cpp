@@ -33,19 +33,34 @@ namespace {
 /// Counts, progress and the periodic partial summary, around the run log.
 class RunObserver : public PlayerObserver {
  public:
-  RunObserver(RunLog& log, Progress& progress, const fs::path& summary_path, json summary_base, double period_s)
-      : log_(log),
+  RunObserver(RunLog& log, Progress& progress, const fs::path& summary_path, json summary_base, double period_s,
+              PlayerObserver* also)
+      : also_(also),
+        log_(log),
         progress_(progress),
         summary_path_(summary_path),
         base_(std::move(summary_base)),
         period_(period_s),
         last_write_(std::chrono::steady_clock::now()) {}
 
-  void on_start(const std::vector<std::string>& ids) override { log_.on_start(ids); }
-  void on_pose(const crvios_state& s) override { log_.on_pose(s); }
-  void on_message(const std::string& m) override { log_.on_message(m); }
+  void on_start(const std::vector<std::string>& ids) override {
+    log_.on_start(ids);
+    if (also_ != nullptr) also_->on_start(ids);
+  }
+  void on_stages(const std::vector<std::string>& names) override {
+    if (also_ != nullptr) also_->on_stages(names);
+  }
+  void on_pose(const crvios_state& s) override {
+    log_.on_pose(s);
+    if (also_ != nullptr) also_->on_pose(s);
+  }
+  void on_message(const std::string& m) override {
+    log_.on_message(m);
+    if (also_ != nullptr) also_->on_message(m);
+  }
   void on_frame(const FrameRecord& r) override {
     log_.on_frame(r);
+    if (also_ != nullptr) also_->on_frame(r);
     ++frames_;
     switch (r.outcome) {
       case FrameOutcome::Processed: ++processed_; break;
@@ -70,6 +85,7 @@ class RunObserver : public PlayerObserver {
   }
 
  private:
+  PlayerObserver* also_;
   RunLog& log_;
   Progress& progress_;
   fs::path summary_path_;
@@ -148,7 +164,8 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   for (const auto& w : data.warnings()) log.on_message("dataset: " + w);
   const size_t warnings_before = data.warnings().size();
   Progress progress(data.frame_count(), options.progress && profile.output.progress);
-  RunObserver observer(log, progress, result.out_dir / "summary.json", summary, options.partial_summary_period_s);
+  RunObserver observer(log, progress, result.out_dir / "summary.json", summary, options.partial_summary_period_s,
+                       options.observer);
 
   std::vector<PolicyRef> policies;
   for (const auto& p : plugins.policies) policies.push_back(PolicyRef{p.raw(), p.plugin_id()});

@@ -6,6 +6,7 @@
 #include "estimator.h"
 #include "params.h"
 #include "policy.h"
+#include "stage_times.h"
 #include "status.h"
 #include "types.h"
 

@@ -1,5 +1,6 @@
 #include "crvios/msckf/filter.hpp"
 
+#include <crvios/common/frontend/thread_cpu_time.hpp>
 #include <crvios/common/geometry/nullspace.hpp>
 #include <crvios/common/geometry/so3.hpp>
 #include <crvios/common/triangulation/inverse_depth.hpp>
@@ -459,6 +460,7 @@ UpdateReport Filter::process_frame(int64_t t_ns, const std::vector<FeatureMeasur
   UpdateReport report;
   report.features_in_frame = static_cast<int>(features.size());
   if (!initialized_) return report;
+  const int64_t t0 = common::thread_cpu_ns();
   if (t_ns > imu_.t_ns) {
     // No sample after the frame yet: hold the latest one.
     common::ImuMeasurement m0 = last_imu_, m1 = last_imu_;
@@ -468,6 +470,7 @@ UpdateReport Filter::process_frame(int64_t t_ns, const std::vector<FeatureMeasur
   }
   const uint64_t clone_id = next_clone_id_++;
   augment(clone_id, t_ns);
+  const int64_t t1 = common::thread_cpu_ns();
   for (const FeatureMeasurement& m : features) {
     if (!m.n0.allFinite()) continue;
     const bool stereo = m.stereo && rig_.stereo && m.n1.allFinite();
@@ -476,11 +479,18 @@ UpdateReport Filter::process_frame(int64_t t_ns, const std::vector<FeatureMeasur
   std::vector<FeatureResidual> residuals;
   use_lost_features(features, &residuals, &report);
   pending_removal_.clear();
+  const int64_t t2 = common::thread_cpu_ns();
   if (static_cast<int>(clones_.size()) >= config_.window_size) prune_clones(&residuals, &report);
+  const int64_t t3 = common::thread_cpu_ns();
   report.update_applied = apply_update(residuals, &report);
+  const int64_t t4 = common::thread_cpu_ns();
   remove_clones(pending_removal_);
   pending_removal_.clear();
   report.clones = clone_count();
+  report.propagation_ns = t1 - t0;
+  report.features_ns = t2 - t1;
+  report.pruning_ns = (t3 - t2) + (common::thread_cpu_ns() - t4);
+  report.update_ns = t4 - t3;
   return report;
 }
 

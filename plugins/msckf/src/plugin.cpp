@@ -12,6 +12,8 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "stages.hpp"
+
 namespace {
 
 using crvios::common::CameraModel;
@@ -146,6 +148,7 @@ class MsckfPlugin : public crvios::sdk::Estimator {
     prev_frame_ns_ = f.t_ns;
 
     const crvios::common::TrackerStats& ts = tracker_->stats();
+    stage_index_.add(ts, report, stages());
     stats_ = crvios_frame_stats{};
     stats_.struct_size = sizeof stats_;
     stats_.t_ns = f.t_ns;
@@ -211,6 +214,7 @@ class MsckfPlugin : public crvios::sdk::Estimator {
   crvios::msckf::StereoRig rig_;
   std::unique_ptr<StereoTracker> tracker_;
   std::unique_ptr<EstimatorCore> core_;
+  crvios::msckf::MsckfStages stage_index_{stages()};  // declares the stages
   std::vector<crvios::msckf::FeatureMeasurement> features_;
   int64_t prev_frame_ns_ = -1;
   crvios_frame_stats stats_{};

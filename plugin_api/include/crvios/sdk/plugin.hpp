@@ -14,6 +14,13 @@
 //     int32_t on_frame(const crvios_frame& f) override;
 //     int32_t on_state(crvios_state& out) override;
 //   };
+//
+// Per-stage times (extension crvios.stage_times/1, stage_times.h): declare
+// the stages in the constructor with declare_stage({"frontend.pyramids",
+// "image pyramids"}) and, inside on_frame, add each stage's thread CPU time
+// with add_stage_ns(index, ns); the SDK publishes them when on_frame accepts
+// the frame and answers the extension. An estimator that declares no stage
+// does not have the extension.
 //   CRVIOS_LIBRARY(crvios::sdk::estimator_entry<MyEstimator>({"my_est", "My estimator", "1.0.0",
 //                                                             "me", "what it is"}))
 //
@@ -27,6 +34,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <exception>
 #include <memory>
@@ -143,6 +152,66 @@ class ParamTable {
   std::vector<double> values_;
 };
 
+/// A stage as an estimator declares it (see stage_times.h for the rules).
+struct StageSpec {
+  std::string name;         ///< "frontend.pyramids": dot-separated id
+  std::string description;  ///< human readable
+};
+
+/// The stages of one estimator and their thread CPU times: those being
+/// added up during the current on_frame, and those of the last frame
+/// on_frame accepted (what crvios.stage_times/1 reports).
+class StageTable {
+ public:
+  /// Declares a stage. Throws std::logic_error for an empty, too long or
+  /// repeated name, or more than CRVIOS_MAX_STAGES stages (plugin bugs).
+  size_t declare(StageSpec spec) {
+    if (spec.name.empty() || spec.name.size() >= CRVIOS_ID_SIZE || specs_.size() >= CRVIOS_MAX_STAGES ||
+        std::any_of(specs_.begin(), specs_.end(), [&](const StageSpec& s) { return s.name == spec.name; }))
+      throw std::logic_error("inconsistent stage: " + spec.name);
+    specs_.push_back(std::move(spec));
+    current_.push_back(0);
+    last_.push_back(0);
+    return specs_.size() - 1;
+  }
+  size_t size() const { return specs_.size(); }
+  const StageSpec& spec(size_t index) const { return specs_.at(index); }
+  /// Adds to a stage's time in the frame being processed (several parts of
+  /// one stage add up).
+  void add(size_t index, int64_t ns) { current_.at(index) += ns; }
+
+  // --- used by the glue ---
+  void begin_frame() { std::fill(current_.begin(), current_.end(), 0); }
+  void publish(int64_t t_ns) {
+    last_ = current_;
+    last_t_ns_ = t_ns;
+    have_last_ = true;
+  }
+  int32_t info(uint32_t index, crvios_stage_info* out) const {
+    if (out == nullptr || out->struct_size == 0) return CRVIOS_ERR_INVALID_ARGUMENT;
+    if (index >= specs_.size()) return CRVIOS_ERR_UNKNOWN_ID;
+    crvios_stage_info full{};
+    copy_string(specs_[index].name, full.name, sizeof full.name);
+    copy_string(specs_[index].description, full.description, sizeof full.description);
+    copy_out(full, out);
+    return CRVIOS_OK;
+  }
+  int32_t last_frame(int64_t* t_ns, int64_t* stage_ns, uint32_t capacity) const {
+    if (t_ns == nullptr || (stage_ns == nullptr && capacity > 0)) return CRVIOS_ERR_INVALID_ARGUMENT;
+    if (!have_last_) return CRVIOS_NOT_READY;
+    *t_ns = last_t_ns_;
+    const size_t n = std::min<size_t>(capacity, last_.size());
+    std::copy(last_.begin(), last_.begin() + static_cast<std::ptrdiff_t>(n), stage_ns);
+    return n < last_.size() ? CRVIOS_ERR_BUFFER_TOO_SMALL : CRVIOS_OK;
+  }
+
+ private:
+  std::vector<StageSpec> specs_;
+  std::vector<int64_t> current_, last_;
+  int64_t last_t_ns_ = 0;
+  bool have_last_ = false;
+};
+
 /// State and helpers common to both instance kinds.
 class InstanceBase {
  public:
@@ -212,6 +281,9 @@ class Estimator : public InstanceBase {
   /// Minimum number of images a frame must carry (1 mono, 2 stereo).
   virtual uint32_t images_required() const { return 1; }
 
+  /// The declared stages and their times (read by the glue).
+  const StageTable& stage_table() const { return stages_; }
+
   int32_t checked_imu(const crvios_imu_sample* s) {
     if (!started()) return fail("add_imu before start", CRVIOS_ERR_BAD_STATE);
     if (s == nullptr) return fail("NULL IMU sample");
@@ -239,10 +311,23 @@ class Estimator : public InstanceBase {
     if (have_frame_ && f->t_ns <= last_frame_ns_) return fail("frame out of order", CRVIOS_ERR_OUT_OF_ORDER);
     have_frame_ = true;
     last_frame_ns_ = f->t_ns;
-    return on_frame(*f);
+    stages_.begin_frame();
+    const int32_t status = on_frame(*f);
+    if (status >= 0) stages_.publish(f->t_ns);
+    return status;
   }
 
+ protected:
+  /// Declares a stage of crvios.stage_times/1; call it in the constructor
+  /// (the stage list is fixed once the instance exists). Returns its index.
+  size_t declare_stage(StageSpec spec) { return stages_.declare(std::move(spec)); }
+  /// Adds thread CPU time to a stage of the frame on_frame is processing.
+  void add_stage_ns(size_t index, int64_t ns) { stages_.add(index, ns); }
+  /// For helpers that declare or fill several stages at once.
+  StageTable& stages() { return stages_; }
+
  private:
+  StageTable stages_;
   crvios_calibration calibration_;
   bool have_imu_ = false, have_frame_ = false;
   int64_t last_imu_ns_ = 0, last_frame_ns_ = 0;
@@ -297,9 +382,32 @@ struct Holder {
   static Base* get(const Vtable* v) { return static_cast<Holder*>(v->plugin_data)->object.get(); }
 };
 
+using EstimatorHolder = Holder<crvios_estimator, Estimator>;
+
+/// crvios.stage_times/1 over an instance's StageTable; one table serves
+/// every instance of the library (it lives as long as the library).
+inline const crvios_stage_times_ext* stage_times_extension() {
+  using H = EstimatorHolder;
+  static const crvios_stage_times_ext ext = [] {
+    crvios_stage_times_ext x{};
+    x.struct_size = sizeof x;
+    x.stage_count = [](const crvios_estimator* s) { return static_cast<uint32_t>(H::get(s)->stage_table().size()); };
+    x.stage_info = [](const crvios_estimator* s, uint32_t index, crvios_stage_info* out) {
+      return H::get(s)->stage_table().info(index, out);
+    };
+    x.last_frame = [](const crvios_estimator* s, int64_t* t_ns, int64_t* stage_ns, uint32_t capacity) {
+      Estimator* e = H::get(s);
+      if (!e->started()) return e->fail("stage times before start", CRVIOS_ERR_BAD_STATE);
+      return e->stage_table().last_frame(t_ns, stage_ns, capacity);
+    };
+    return x;
+  }();
+  return &ext;
+}
+
 template <class T>
 const crvios_estimator* make_estimator(const crvios_estimator_config& config) {
-  using H = Holder<crvios_estimator, Estimator>;
+  using H = EstimatorHolder;
   auto holder = std::make_unique<H>();
   holder->object = std::make_unique<T>(config);
   crvios_estimator& v = holder->vtable;
@@ -358,7 +466,12 @@ const crvios_estimator* make_estimator(const crvios_estimator_config& config) {
   v.last_error = [](const crvios_estimator* s, char* buffer, uint32_t size) {
     return H::get(s)->copy_error(buffer, size);
   };
-  v.get_extension = [](const crvios_estimator* s, const char* id) { return H::get(s)->on_extension(id); };
+  v.get_extension = [](const crvios_estimator* s, const char* id) -> const void* {
+    Estimator* e = H::get(s);
+    if (id != nullptr && e->stage_table().size() > 0 && std::strcmp(id, CRVIOS_EXT_STAGE_TIMES) == 0)
+      return stage_times_extension();
+    return e->on_extension(id);
+  };
   return &holder.release()->vtable;
 }
 

@@ -252,6 +252,7 @@ struct StereoTracker::Impl {
   }
 
   int track_temporal(const Eigen::Matrix3d& R_c0prev_c0cur) {
+    const int64_t t_start = thread_cpu_ns();
     const size_t n = tracks.size();
     std::vector<cv::Point2f> p_prev(n), p_cur(n);
     const Eigen::Matrix3d R_cur_prev = R_c0prev_c0cur.transpose();
@@ -277,6 +278,9 @@ struct StereoTracker::Impl {
       n0_cur.push_back(nn);
     }
 
+    const int64_t t_tracked = thread_cpu_ns();
+    stats.tracking_ns += t_tracked - t_start;
+
     // Stereo: every feature is matched afresh in this frame.
     std::vector<cv::Point2f> q1;
     std::vector<Eigen::Vector2d> n1_cur;
@@ -298,6 +302,8 @@ struct StereoTracker::Impl {
       std::vector<Eigen::Vector2d> n0_alive = n0_cur;
       stereo_match(p0, n0_alive, q1, has_guess, n1_cur, stereo_ok, false);
     }
+    const int64_t t_matched = thread_cpu_ns();
+    stats.stereo_ns += t_matched - t_tracked;
 
     // Two-point RANSAC on the left temporal matches and, where a feature is
     // stereo now and before, on the right ones.
@@ -361,6 +367,7 @@ struct StereoTracker::Impl {
       next.push_back(t);
     }
     tracks.swap(next);
+    stats.ransac_ns += thread_cpu_ns() - t_matched;
     return rejected;
   }
 
@@ -459,9 +466,11 @@ struct StereoTracker::Impl {
     std::vector<Eigen::Vector2d> n1;
     std::vector<uint8_t> stereo_ok(cand.size(), 0);
     if (cam1) {
+      const int64_t t_stereo = thread_cpu_ns();
       std::vector<uint8_t> has_guess;
       disparity_prior(g, cand, n0, q1, has_guess);
       stereo_match(cand, n0, q1, has_guess, n1, stereo_ok, true);
+      stats.stereo_ns += thread_cpu_ns() - t_stereo;
     }
     int added = 0;
     for (size_t i = 0; i < cand.size(); ++i) {
@@ -562,14 +571,15 @@ const std::vector<FeatureObservation>& StereoTracker::process(int64_t /*t_ns*/, 
     m.tracks.clear();
   }
   const int64_t t2 = thread_cpu_ns();
+  const int64_t stereo_before_detection = m.stats.stereo_ns;
   m.prune();
   m.stats.tracked = static_cast<int>(m.tracks.size());
   m.stats.detected = m.add_new_features();
   m.publish();
   const int64_t t3 = thread_cpu_ns();
   m.stats.pyramid_ns = t1 - t0;
-  m.stats.tracking_ns = t2 - t1;
-  m.stats.detection_ns = t3 - t2;
+  // Detection is what the new features cost besides their stereo matching.
+  m.stats.detection_ns = (t3 - t2) - (m.stats.stereo_ns - stereo_before_detection);
 
   std::swap(m.prev_pyr0, m.pyr0);
   m.left.release();  // it may alias the caller's borrowed image

@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "crvios/host/plugin_host/stage_times.hpp"
 #include "crvios/host/profile/profile.hpp"
 #include "crvios/host/resources/monitor.hpp"
 
@@ -99,6 +100,9 @@ struct FrameRecord {
   crvios_resource_sample resource{};  ///< the latest one
   bool stress_active = false;
   std::string diagnostics;  ///< the policies' diagnostics: "policy.key=value;..."
+  /// Processed frames of an estimator with crvios.stage_times/1: thread CPU
+  /// ns per stage, in the order PlayerObserver::on_stages named; else empty.
+  std::vector<int64_t> stage_ns;
 };
 
 class PlayerObserver {
@@ -106,6 +110,9 @@ class PlayerObserver {
   virtual ~PlayerObserver() = default;
   /// Before the first event, after the policies started and the estimator started.
   virtual void on_start(const std::vector<std::string>& /*logged_params*/) {}
+  /// Right after on_start: the estimator's stages (crvios.stage_times/1),
+  /// empty when it reports none.
+  virtual void on_stages(const std::vector<std::string>& /*stage_names*/) {}
   virtual void on_frame(const FrameRecord& /*record*/) {}
   /// After a processed frame whose state has a valid pose.
   virtual void on_pose(const crvios_state& /*state*/) {}
@@ -191,6 +198,7 @@ class Player {
   std::vector<double> values_;
   std::vector<std::string> logged_ids_;
   std::vector<size_t> logged_index_;
+  plugin_host::StageTimes stage_times_;
 };
 
 /// Thread CPU time of the calling thread, ns (CLOCK_THREAD_CPUTIME_ID).

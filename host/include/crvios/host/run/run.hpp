@@ -20,6 +20,9 @@ struct RunOptions {
   std::optional<std::filesystem::path> groundtruth;
   bool progress = true;  ///< allow the progress line (still only on a terminal)
   double partial_summary_period_s = 2.0;  ///< wall seconds between partial summary.json writes
+  /// Told everything the run log is told, after it (on the player's
+  /// estimator thread); not owned, may be null.
+  PlayerObserver* observer = nullptr;
 };
 
 struct RunResult {

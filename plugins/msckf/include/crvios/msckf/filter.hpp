@@ -84,6 +84,12 @@ struct UpdateReport {
   int clones = 0;                 ///< after the frame
   bool update_applied = false;
   bool update_refused = false;    ///< a non-finite correction was refused
+  // Thread CPU time of the disjoint parts of process_frame (the back-end
+  // stages the plugin reports), 0 for a part that did not run.
+  int64_t propagation_ns = 0;  ///< propagation to the frame time and the new clone
+  int64_t features_ns = 0;     ///< triangulation, residuals and gating of the tracks that ended
+  int64_t pruning_ns = 0;      ///< residuals of the pruned clones' features, clone removal
+  int64_t update_ns = 0;       ///< the EKF update (compression, gain, covariance)
 };
 
 class Filter {

@@ -102,12 +102,14 @@ struct TrackerStats {
   int ransac_rejected = 0;  ///< temporal matches rejected by the two-point RANSAC
   int features = 0;         ///< size of the output (tracked + detected)
   int64_t cpu_ns = 0;       ///< thread CPU time of process()
-  // Its parts (thread CPU time): resize, brightness and pyramids; temporal
-  // KLT + stereo matching + RANSAC of the tracked features; pruning, FAST and
-  // stereo matching of the new ones.
-  int64_t pyramid_ns = 0;
-  int64_t tracking_ns = 0;
-  int64_t detection_ns = 0;
+  // Its disjoint parts (thread CPU time), the front-end stages an estimator
+  // reports (tracker_stages.hpp); their sum falls short of cpu_ns only by
+  // the bookkeeping between them.
+  int64_t pyramid_ns = 0;    ///< resize, brightness normalization and matching, pyramids
+  int64_t tracking_ns = 0;   ///< temporal KLT of the tracked features (gyro-predicted seeds)
+  int64_t stereo_ns = 0;     ///< left-right matching, tracked and new features (with the new ones' seeds)
+  int64_t ransac_ns = 0;     ///< two-point RANSAC on the temporal matches, the surviving tracks
+  int64_t detection_ns = 0;  ///< grid pruning, FAST detection of new features, the output list
 };
 
 class StereoTracker {

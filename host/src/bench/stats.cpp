@@ -1,0 +1,37 @@
+#include "crvios/host/bench/stats.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace crvios::bench {
+
+using nlohmann::json;
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
+}
+
+json summarize(const Series& series) {
+  json out = json::object();
+  for (const auto& [name, v] : series)
+    out[name] = {{"median", percentile(v, 0.5)}, {"p95", percentile(v, 0.95)}, {"frames", v.size()}};
+  return out;
+}
+
+json median_over_runs(const json& runs) {
+  json out = json::object();
+  if (runs.empty()) return out;
+  for (const auto& [name, stat] : runs[0].items())
+    for (const auto& [key, first] : stat.items()) {
+      (void)first;
+      std::vector<double> v;
+      for (const json& r : runs)
+        if (r.contains(name) && r[name].contains(key) && r[name][key].is_number()) v.push_back(r[name][key].get<double>());
+      out[name][key] = percentile(v, 0.5);
+    }
+  return out;
+}
+
+}  // namespace crvios::bench

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Smoke test of `crvios bench`: renders a 4 s synthetic sequence, benches
 profiles/msckf.json on it (1 offline run, 1 real-time run) and checks that
-every reported number is finite and that the table names every stage.
+every reported number is finite and that the table names msckf's stages
+(crvios.stage_times/1) and the totals.
 
 usage: bench_smoke.py CRVIOS SOURCE_DIR WORK_DIR   (exit 0 pass, 1 fail)
 """
@@ -46,8 +47,8 @@ def main():
     out = os.path.join(work, "bench")
     table = run(crvios, "bench", os.path.join(source, "profiles", "msckf.json"), "--dataset", seq, "--out", out,
                 "--runs", "1", "--realtime-runs", "1")
-    for stage in ("front-end pyramid", "front-end tracking", "front-end detection", "back-end / filter",
-                  "whole frame", "real time", "frames lost to lag"):
+    for stage in ("frontend.pyramids", "frontend.tracking", "frontend.detection", "backend.update",
+                  "front-end total", "back-end total", "whole frame", "real time", "frames lost to lag"):
         if stage not in table:
             fail("the table does not name '%s'" % stage)
     with open(os.path.join(out, "bench.json")) as f:
@@ -60,10 +61,12 @@ def main():
     for key in ("frontend_ms", "backend_ms", "frame_ms"):
         if not off[key]["frames"] > 10 or not off[key]["median"] > 0 or not off[key]["p95"] >= off[key]["median"]:
             fail("offline %s: %s" % (key, off[key]))
-    st = report["frontend_stages"]["median_over_runs"]
-    for key in ("pyramid_ms", "tracking_ms", "detection_ms", "total_ms"):
+    if not report["stages"]["available"]:
+        fail("msckf reports no stages: %s" % report["stages"])
+    st = report["stages"]["median_over_runs"]
+    for key in ("frontend.pyramids", "frontend.tracking", "frontend.detection"):
         if not st[key]["median"] > 0:
-            fail("front-end stage %s: %s" % (key, st[key]))
+            fail("stage %s: %s" % (key, st[key]))
     rt = report["realtime"]["median_over_runs"]
     if not rt["cpu_seconds"]["value"] > 0 or not rt["sequence_seconds"]["value"] > 3:
         fail("real time: %s" % rt)

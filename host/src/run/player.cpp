@@ -76,6 +76,7 @@ Player::Player(plugin_host::EstimatorInstance& estimator, std::vector<plugin_hos
       monitor_(monitor),
       config_(config),
       observer_(observer) {
+  stage_times_ = plugin_host::StageTimes(estimator_.raw());
   if (config_.queue_size == 0) config_.queue_size = 1;
   const std::vector<crvios_param_info>& params = chain_.params();
   std::vector<bool> logged(params.size(), false);
@@ -125,6 +126,9 @@ class PlayerLoop {
     if (rc < 0)
       throw PluginError("estimator " + p_.estimator_.plugin_id() + " refused to start " + estimator_failure(rc));
     if (p_.observer_ != nullptr) p_.observer_->on_start(p_.logged_ids_);
+    if (p_.observer_ != nullptr) p_.observer_->on_stages(p_.stage_times_.names());
+    if (!p_.stage_times_.problem().empty())
+      message(p_.estimator_.plugin_id() + ": " CRVIOS_EXT_STAGE_TIMES " not used: " + p_.stage_times_.problem());
   }
 
   /// The estimator thread.
@@ -332,6 +336,7 @@ class PlayerLoop {
       record.has_stats = true;
       record.stats = frame_stats;
     }
+    if (rc >= 0) p_.stage_times_.frame_times(event.t_ns, record.stage_ns);
     crvios_state state;
     const int32_t src = p_.estimator_.get_state(state);
     if (src == CRVIOS_OK) {

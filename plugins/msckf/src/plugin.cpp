@@ -8,6 +8,8 @@
 #include <memory>
 #include <vector>
 
+#include "stages.hpp"
+
 namespace {
 
 using crvios::common::plugin::Cameras;
@@ -69,8 +71,8 @@ class MsckfPlugin : public crvios::common::plugin::EstimatorPlugin {
   }
 
   int32_t process(const FrameImages& images, crvios_frame_stats& stats) override {
-    // Front-end and back-end times; per-stage times of the tracker are in
-    // tracker_->stats() after process() (pyramid, tracking, detection).
+    // Front-end and back-end totals here; the per-stage times (tracker stages,
+    // filter parts) go to crvios.stage_times/1 through stage_index_.
     const int64_t fe0 = crvios::core::thread_cpu_ns();
     const Eigen::Matrix3d R_pred = prev_frame_ns_ >= 0 ? core_->predict_camera_rotation(prev_frame_ns_, images.t_ns)
                                                        : Eigen::Matrix3d::Identity();
@@ -85,6 +87,7 @@ class MsckfPlugin : public crvios::common::plugin::EstimatorPlugin {
     prev_frame_ns_ = images.t_ns;
 
     crvios::common::plugin::add_tracker_stats(tracker_->stats(), rig().stereo(), stats);
+    stage_index_.add(tracker_->stats(), report, stages());
     stats.features_used = report.features_used;
     stats.window_states = report.clones;
     stats.iterations = report.max_iterations_used;
@@ -110,6 +113,7 @@ class MsckfPlugin : public crvios::common::plugin::EstimatorPlugin {
   std::vector<crvios::msckf::FeatureMeasurement> features_;
   int64_t prev_frame_ns_ = -1;
   size_t p_max_iterations_, p_window_, p_feature_noise_, p_chi2_scale_, p_imu_noise_scale_, p_min_track_;
+  crvios::msckf::MsckfStages stage_index_{stages()};  // declares the stages
 };
 
 }  // namespace

@@ -43,8 +43,8 @@ const crvios_calibration& suite_calibration();
 plugin_host::EstimatorInstance make_estimator(const plugin_host::PluginLibrary& lib, const std::string& id);
 plugin_host::PolicyInstance make_policy(const plugin_host::PluginLibrary& lib, const std::string& id);
 
-/// A fake estimator parameter table for policies: the canonical ids of
-/// DESIGN.md with plausible ranges (full), or a reduced set.
+/// A fake estimator parameter table for policies: every canonical id of
+/// params.h with plausible ranges (full), or a reduced set.
 struct FakeEstimator {
   std::string id;
   std::vector<crvios_param_info> params;

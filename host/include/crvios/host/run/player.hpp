@@ -1,6 +1,6 @@
 // The player: feeds a time-ordered sensor stream to one estimator and the
-// ordered policies of a profile, composes the policies' decisions (DESIGN.md
-// "Playing a sequence"; policy.h) and reports every frame to an observer.
+// ordered policies of a profile, composes the policies' decisions (policy.h;
+// plugin_api/README.md) and reports every frame to an observer.
 //
 // Threads: the estimator and the policies run on the player's own estimator
 // thread (pinned through the ResourceMonitor); the calling thread reads the
@@ -174,7 +174,7 @@ class Player {
   PlayerStats run(SensorSource& source);
 
   /// Ids of the parameters logged per frame: the canonical ids the estimator
-  /// declares (DESIGN.md order), then its other online parameters.
+  /// declares (CRVIOS_CANONICAL_PARAM_IDS order), then its other online parameters.
   const std::vector<std::string>& logged_params() const { return logged_ids_; }
   /// Every estimator parameter with its value at the end (after run).
   std::vector<std::pair<std::string, double>> final_params() const;

@@ -1,5 +1,5 @@
 // What a policy knows of the estimator it adapts: the parameters the
-// estimator declared at start, addressed by canonical id (DESIGN.md), and
+// estimator declared at start, addressed by canonical id (params.h, plugin_api/README.md), and
 // how to bring a wanted value within their bounds.
 #pragma once
 

@@ -25,8 +25,9 @@ DeltaThresholds::DeltaThresholds(const crvios_policy_config& config) : sdk::Poli
 
 int32_t DeltaThresholds::on_start(const crvios_policy_context& context, crvios_decision& initial) {
   params_ = EstimatorParams(context);
-  lambda_ = {"backend.max_iterations", "lambda", params_.find_online("backend.max_iterations"), 0, false};
-  phi_ = {"frontend.max_features", "phi", params_.find_online("frontend.max_features"), 0, false};
+  lambda_ = {CRVIOS_PARAM_BACKEND_MAX_ITERATIONS, "lambda", params_.find_online(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS), 0,
+             false};
+  phi_ = {CRVIOS_PARAM_FRONTEND_MAX_FEATURES, "phi", params_.find_online(CRVIOS_PARAM_FRONTEND_MAX_FEATURES), 0, false};
   std::string reason = "adapts:";
   for (const Adapted* a : {&lambda_, &phi_})
     reason += " " + a->id + (a->index >= 0 ? "" : params_.find(a->id) >= 0 ? " (not online: left alone)"

@@ -100,13 +100,14 @@ CoefficientTable parse_coefficient_table(const std::string& json_text, const std
       } else {
         out.poly = parse_poly(o.value(), op);
       }
-      has_rows |= out.param == "frontend.grid_rows";
-      has_cols |= out.param == "frontend.grid_cols";
+      has_rows |= out.param == CRVIOS_PARAM_FRONTEND_GRID_ROWS;
+      has_cols |= out.param == CRVIOS_PARAM_FRONTEND_GRID_COLS;
       needs_grid |= out.per_cell;
       list.push_back(std::move(out));
     }
     if (needs_grid && !(has_rows && has_cols))
-      bad(rp, "a per_cell output needs frontend.grid_rows and frontend.grid_cols in the same region");
+      bad(rp, "a per_cell output needs " CRVIOS_PARAM_FRONTEND_GRID_ROWS " and " CRVIOS_PARAM_FRONTEND_GRID_COLS
+              " in the same region");
   }
   return table;
 }
@@ -136,8 +137,8 @@ std::vector<InitialValue> compute_initial(const CoefficientTable& table, Region 
   for (const TableOutput& o : outputs) {
     if (o.per_cell) continue;
     const double applied = apply(o, evaluate(o.poly, nu));
-    if (o.param == "frontend.grid_rows") rows = applied;
-    if (o.param == "frontend.grid_cols") cols = applied;
+    if (o.param == CRVIOS_PARAM_FRONTEND_GRID_ROWS) rows = applied;
+    if (o.param == CRVIOS_PARAM_FRONTEND_GRID_COLS) cols = applied;
   }
   for (const TableOutput& o : outputs)
     if (o.per_cell) apply(o, evaluate(o.poly, nu) * rows * cols);

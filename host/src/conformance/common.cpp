@@ -76,6 +76,34 @@ crvios_param_info param(const char* id, const char* name, bool integer, bool onl
   return p;
 }
 
+/// Plausible ranges of the fake estimator's canonical parameters, the
+/// shape a real estimator gives them.
+struct FakeRange {
+  const char* id;
+  const char* name;
+  bool integer, online;
+  double lo, hi, def;
+};
+constexpr FakeRange kCanonicalRanges[] = {
+    {CRVIOS_PARAM_FRONTEND_MAX_FEATURES, "max features", true, true, 20, 400, 200},
+    {CRVIOS_PARAM_FRONTEND_GRID_ROWS, "grid rows", true, false, 1, 12, 4},
+    {CRVIOS_PARAM_FRONTEND_GRID_COLS, "grid cols", true, false, 1, 12, 5},
+    {CRVIOS_PARAM_FRONTEND_IMAGE_SCALE, "image scale", false, false, 0.25, 1.0, 1.0},
+    {CRVIOS_PARAM_BACKEND_MAX_ITERATIONS, "max iterations", true, true, 1, 20, 10},
+    {CRVIOS_PARAM_BACKEND_WINDOW_SIZE, "window size", true, false, 4, 40, 20},
+    {CRVIOS_PARAM_BACKEND_KEYFRAME_WINDOW, "keyframe window", true, false, 2, 20, 5},
+    {CRVIOS_PARAM_BACKEND_IMU_WINDOW, "imu window", true, false, 1, 10, 3},
+};
+/// For a canonical id added to params.h without a range above: the fake
+/// still declares it, so that policies meet the whole vocabulary.
+constexpr FakeRange kOtherCanonical{nullptr, "canonical parameter", true, false, 1, 20, 5};
+
+const FakeRange& canonical_range(const char* id) {
+  for (const FakeRange& r : kCanonicalRanges)
+    if (std::strcmp(r.id, id) == 0) return r;
+  return kOtherCanonical;
+}
+
 }  // namespace
 
 crvios_policy_context FakeEstimator::context() const {
@@ -99,15 +127,14 @@ int FakeEstimator::find(const char* pid) const {
 FakeEstimator canonical_estimator() {
   FakeEstimator e;
   e.id = "conformance_fake_estimator";
-  e.params = {param("frontend.max_features", "max features", true, true, 20, 400, 200),
-              param("frontend.grid_rows", "grid rows", true, false, 1, 12, 4),
-              param("frontend.grid_cols", "grid cols", true, false, 1, 12, 5),
-              param("frontend.image_scale", "image scale", false, false, 0.25, 1.0, 1.0),
-              param("backend.max_iterations", "max iterations", true, true, 1, 20, 10),
-              param("backend.window_size", "window size", true, false, 4, 40, 20),
-              param("backend.keyframe_window", "keyframe window", true, false, 2, 20, 5),
-              param("backend.imu_window", "imu window", true, false, 1, 10, 3),
-              param("fake.own_threshold", "an estimator-specific parameter", false, true, 0.0, 1.0, 0.5)};
+  const char* const canonical_ids[] = CRVIOS_CANONICAL_PARAM_IDS;
+  static_assert(sizeof canonical_ids / sizeof canonical_ids[0] == CRVIOS_CANONICAL_PARAM_COUNT,
+                "CRVIOS_CANONICAL_PARAM_COUNT disagrees with CRVIOS_CANONICAL_PARAM_IDS");
+  for (const char* id : canonical_ids) {
+    const FakeRange& r = canonical_range(id);
+    e.params.push_back(param(id, r.name, r.integer, r.online, r.lo, r.hi, r.def));
+  }
+  e.params.push_back(param("fake.own_threshold", "an estimator-specific parameter", false, true, 0.0, 1.0, 0.5));
   for (const auto& p : e.params) e.values.push_back(p.default_value);
   e.cpu = {sizeof(crvios_cpu_spec), 2, 1.7, 0.8};
   return e;
@@ -116,7 +143,7 @@ FakeEstimator canonical_estimator() {
 FakeEstimator reduced_estimator() {
   FakeEstimator e;
   e.id = "conformance_fake_estimator_reduced";
-  e.params = {param("backend.max_iterations", "max iterations", true, true, 2, 8, 5)};
+  e.params = {param(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS, "max iterations", true, true, 2, 8, 5)};
   for (const auto& p : e.params) e.values.push_back(p.default_value);
   e.cpu = {sizeof(crvios_cpu_spec), 4, 1.5, 0.6};
   return e;

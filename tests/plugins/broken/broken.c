@@ -21,7 +21,7 @@ CRVIOS_EXPORT int crvios_broken_leaked_helper(int x) { return x + 1; }
 
 static const crvios_param_info k_params[2] = {
     /* F1: default 1000 lies outside [10, 500]. */
-    {sizeof(crvios_param_info), CRVIOS_PARAM_INTEGER, CRVIOS_PARAM_ONLINE, 0, "frontend.max_features",
+    {sizeof(crvios_param_info), CRVIOS_PARAM_INTEGER, CRVIOS_PARAM_ONLINE, 0, CRVIOS_PARAM_FRONTEND_MAX_FEATURES,
      "max features", "", 10.0, 500.0, 1000.0},
     {sizeof(crvios_param_info), CRVIOS_PARAM_REAL, CRVIOS_PARAM_BEFORE_START, 0, "backend.noise", "noise", "", 0.0,
      1.0, 0.5},

@@ -104,7 +104,7 @@ static int32_t bp_decide(const crvios_policy* self, const crvios_frame_context* 
   if (frame->frame_index % 50 == 20 && out->changes != NULL && out->change_capacity >= 2) { /* P2 */
     snprintf(out->changes[0].id, sizeof out->changes[0].id, "%s", "frontend.max_feature");
     out->changes[0].value = 100.0;
-    snprintf(out->changes[1].id, sizeof out->changes[1].id, "%s", "backend.max_iterations");
+    snprintf(out->changes[1].id, sizeof out->changes[1].id, "%s", CRVIOS_PARAM_BACKEND_MAX_ITERATIONS);
     out->changes[1].value = 1000.0;
     out->change_count = 2;
   }

@@ -2,6 +2,7 @@
 // observability (yaw and position variance keep their floor), robustness.
 #include <crvios/core/geometry/so3.hpp>
 #include <crvios/core/stats/percentile.hpp>
+#include <crvios/core/time/cpu_clock.hpp>
 #include <crvios/msckf/estimator_core.hpp>
 #include <crvios/types.h>
 
@@ -9,8 +10,6 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
-#include <chrono>
-#include <ctime>
 #include <numeric>
 
 #include "sim_harness.hpp"
@@ -48,12 +47,6 @@ struct RunResult {
   std::vector<double> backend_ms;
 };
 
-double thread_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
-}
-
 RunResult run(const RunOptions& o) {
   const msckf_test::Trajectory traj(1.5);
   const auto imu = msckf_test::make_imu(traj, o.duration, 200.0, o.noisy_imu, o.seed);
@@ -88,12 +81,12 @@ RunResult run(const RunOptions& o) {
       for (auto& f : feats)
         if (U(rng) < o.outlier_fraction) f.n0 += Eigen::Vector2d(U(rng) - 0.5, U(rng) - 0.5) * 0.2;
       if (o.change_iterations_at > 0 && tf >= o.change_iterations_at) core.filter().set_max_iterations(2);
-      const double t0 = thread_ms();
+      const int64_t t0 = crvios::core::thread_cpu_ns();
       const auto rep = core.process_frame(next_frame, feats);
-      const double t1 = thread_ms();
+      const int64_t t1 = crvios::core::thread_cpu_ns();
       if (core.initialized()) {
         if (res.init_time < 0) res.init_time = tf;
-        res.backend_ms.push_back(t1 - t0);
+        res.backend_ms.push_back(static_cast<double>(t1 - t0) * 1e-6);
         const auto& s = core.filter().state();
         const auto& P = core.filter().covariance();
         res.finite = res.finite && s.p_w_i.allFinite() && s.q_w_i.coeffs().allFinite() && P.allFinite();

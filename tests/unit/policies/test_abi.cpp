@@ -98,8 +98,8 @@ TEST_CASE("ABI: delta_thresholds drops on a resource sample and adapts parameter
   REQUIRE(p->decide(p, &f, &d2.d) == CRVIOS_OK);
   CHECK(d2.d.drop == 0);
   double phi = 0, lambda = 0;
-  CHECK(d2.has_change("frontend.max_features", &phi));
-  CHECK(d2.has_change("backend.max_iterations", &lambda));
+  CHECK(d2.has_change(CRVIOS_PARAM_FRONTEND_MAX_FEATURES, &phi));
+  CHECK(d2.has_change(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS, &lambda));
   CHECK(phi == 150);
   CHECK(lambda == 7);  // step 25 % of 10 = 2.5, rounded half away from zero to 3
   p->destroy(p);
@@ -117,7 +117,7 @@ TEST_CASE("ABI: region_init sets the initial parameters; a bad config is refused
   test::Decision init;
   REQUIRE(p->start(p, &ctx, &init.d) == CRVIOS_OK);
   double phi = 0;
-  CHECK(init.has_change("frontend.max_features", &phi));
+  CHECK(init.has_change(CRVIOS_PARAM_FRONTEND_MAX_FEATURES, &phi));
   CHECK(phi == 92);
   p->destroy(p);
 

@@ -46,7 +46,8 @@ std::vector<Frame> drive(DeltaThresholds& p, test::Host& host, test::Estimator& 
     test::Decision d;
     REQUIRE(p.on_decide(host.context(e, t), d.d) == CRVIOS_OK);
     host.finish(e, d, t);
-    out.push_back({d.d.drop != 0, e.value("backend.max_iterations"), e.value("frontend.max_features"), d.reason()});
+    out.push_back({d.d.drop != 0, e.value(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS), e.value(CRVIOS_PARAM_FRONTEND_MAX_FEATURES),
+                   d.reason()});
   }
   return out;
 }
@@ -147,7 +148,7 @@ TEST_CASE("delta: changes are clamped to max(declared min, min_fraction x initia
   CHECK(f[7].lambda == 3);
   // The declared minimum binds when it is higher.
   test::Estimator tight;
-  tight.params[0] = test::param("frontend.max_features", 150, 400, 200, true, true);
+  tight.params[0] = test::param(CRVIOS_PARAM_FRONTEND_MAX_FEATURES, 150, 400, 200, true, true);
   tight.reset_values();
   auto q = make({{"kappa_0_p", 0}, {"gain_features", 3}, {"delta_0", 50}});
   start(*q, tight);
@@ -158,7 +159,7 @@ TEST_CASE("delta: changes are clamped to max(declared min, min_fraction x initia
 TEST_CASE("delta: when resources free up, values return toward their initial values and never above") {
   auto p = make({{"kappa_0_p", 0}, {"delta_0", 50}});
   test::Estimator e;
-  e.value("frontend.max_features") = 120;  // e.g. set by region_init before the first frame
+  e.value(CRVIOS_PARAM_FRONTEND_MAX_FEATURES) = 120;  // e.g. set by region_init before the first frame
   start(*p, e);
   test::Host host;
   // 4 frames at Delta +20 (reduce), then Delta -30 (restore).
@@ -188,7 +189,7 @@ TEST_CASE("delta: only ONLINE parameters the estimator declares are touched") {
   CHECK(f[1].phi == 170);
 
   test::Estimator none;
-  none.params = {test::param("frontend.grid_rows", 1, 10, 4, true, false)};
+  none.params = {test::param(CRVIOS_PARAM_FRONTEND_GRID_ROWS, 1, 10, 4, true, false)};
   none.reset_values();
   auto q = make({{"kappa_0_p", 0}});
   test::Decision init;

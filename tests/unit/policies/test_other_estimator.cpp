@@ -24,10 +24,10 @@ constexpr int64_t kImuNs = 5000000;
 test::Estimator other_vio() {
   test::Estimator e;
   e.id = "other_vio";
-  e.params = {test::param("frontend.max_features", 30, 1000, 300, true, true),
-              test::param("frontend.grid_rows", 1, 8, 3, true, false),
-              test::param("frontend.grid_cols", 1, 8, 3, true, false),
-              test::param("backend.max_iterations", 1, 8, 8, true, true),
+  e.params = {test::param(CRVIOS_PARAM_FRONTEND_MAX_FEATURES, 30, 1000, 300, true, true),
+              test::param(CRVIOS_PARAM_FRONTEND_GRID_ROWS, 1, 8, 3, true, false),
+              test::param(CRVIOS_PARAM_FRONTEND_GRID_COLS, 1, 8, 3, true, false),
+              test::param(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS, 1, 8, 8, true, true),
               test::param("other.keyframe_parallax_px", 1, 50, 10, false, true)};
   e.reset_values();
   return e;
@@ -55,10 +55,10 @@ TEST_CASE("another estimator with the canonical ids: initialized, dropped and ad
   const crvios_policy_context ctx = e.context();
   REQUIRE(region.on_start(ctx, initial.d) == CRVIOS_OK);
   double rows = 0, cols = 0, phi = 0, lambda = 0;
-  REQUIRE(initial.has_change("frontend.grid_rows", &rows));
-  REQUIRE(initial.has_change("frontend.grid_cols", &cols));
-  REQUIRE(initial.has_change("frontend.max_features", &phi));
-  REQUIRE(initial.has_change("backend.max_iterations", &lambda));
+  REQUIRE(initial.has_change(CRVIOS_PARAM_FRONTEND_GRID_ROWS, &rows));
+  REQUIRE(initial.has_change(CRVIOS_PARAM_FRONTEND_GRID_COLS, &cols));
+  REQUIRE(initial.has_change(CRVIOS_PARAM_FRONTEND_MAX_FEATURES, &phi));
+  REQUIRE(initial.has_change(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS, &lambda));
   CHECK(rows == 4);  // i3-4010U, R2: 3.75 -> 4, 4.75 -> 5, as for msckf
   CHECK(cols == 5);
   CHECK(phi == 92);  // the paper's S-MSCKF Phi: 4.61 per cell x 20 cells
@@ -93,8 +93,8 @@ TEST_CASE("another estimator with the canonical ids: initialized, dropped and ad
     CHECK(d.d.drop == 0);
     CHECK_FALSE(d.has_change("other.keyframe_parallax_px"));
     host.finish(e, d, k * kFrameNs);
-    min_phi = std::min(min_phi, e.value("frontend.max_features"));
-    min_lambda = std::min(min_lambda, e.value("backend.max_iterations"));
+    min_phi = std::min(min_phi, e.value(CRVIOS_PARAM_FRONTEND_MAX_FEATURES));
+    min_lambda = std::min(min_lambda, e.value(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS));
   }
   // The floor is max(min_fraction x initial = 27.6, this estimator's declared minimum 30).
   CHECK(min_phi == 30);
@@ -105,8 +105,8 @@ TEST_CASE("another estimator with the canonical ids: initialized, dropped and ad
     REQUIRE(delta.on_decide(host.context(e, k * kFrameNs), d.d) == CRVIOS_OK);
     host.finish(e, d, k * kFrameNs);
   }
-  CHECK(e.value("frontend.max_features") == phi);
-  CHECK(e.value("backend.max_iterations") == lambda);
+  CHECK(e.value(CRVIOS_PARAM_FRONTEND_MAX_FEATURES) == phi);
+  CHECK(e.value(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS) == lambda);
   CHECK(e.value("other.keyframe_parallax_px") == 10);
 
   // agility_dropper: gentle motion drops frames of this estimator too.

@@ -8,7 +8,7 @@
 //   class MyEstimator : public crvios::sdk::Estimator {
 //    public:
 //     explicit MyEstimator(const crvios_estimator_config& config) {
-//       declare_param({"frontend.max_features", "max features", "", 10, 500, 150, true, true});
+//       declare_param({CRVIOS_PARAM_FRONTEND_MAX_FEATURES, "max features", "", 10, 500, 150, true, true});
 //     }
 //     int32_t on_imu(const crvios_imu_sample& s) override;
 //     int32_t on_frame(const crvios_frame& f) override;

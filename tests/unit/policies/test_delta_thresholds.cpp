@@ -145,7 +145,7 @@ TEST_CASE("delta: changes are clamped to max(declared min, min_fraction x initia
   CHECK(f[7].lambda == 3);
   // The declared minimum binds when it is higher.
   test::Estimator tight;
-  tight.params[0] = test::param("frontend.max_features", 150, 400, 200, true, true);
+  tight.params[0] = test::param(CRVIOS_PARAM_FRONTEND_MAX_FEATURES, 150, 400, 200, true, true);
   tight.reset_values();
   auto q = make({{"kappa_0_p", 0}, {"gain_features", 3}, {"delta_0", 50}});
   CHECK(drive(*q, tight, 3, [](int) { return 90.0; })[1].phi == 150);
@@ -175,7 +175,7 @@ TEST_CASE("delta: only ONLINE parameters the estimator declares are touched") {
   CHECK(phis(f) == std::vector<double>{200, 170, 140, 110});
 
   test::Estimator none;
-  none.params = {test::param("frontend.grid_rows", 1, 10, 4, true, false)};
+  none.params = {test::param(CRVIOS_PARAM_FRONTEND_GRID_ROWS, 1, 10, 4, true, false)};
   none.reset_values();
   auto q = make({{"kappa_0_p", 0}});
   test::Decision init;

@@ -10,6 +10,7 @@
 #include <crvios/host/profile/profile.hpp>
 #include <crvios/host/run/run.hpp>
 #include <crvios/host/sim/simulator.hpp>
+#include <crvios/test_support/sequences.hpp>
 
 #include <doctest/doctest.h>
 
@@ -28,16 +29,9 @@ const fs::path kRoot = fs::path(CRVIOS_TEST_TMP_DIR) / "bench";
 /// 4 s of the medium preset (2 s at rest for the initializers), rendered once.
 const fs::path& sequence() {
   static const fs::path dir = [] {
-    crvios::sim::SimOptions so;
-    so.out_dir = (kRoot / "seq").string();
-    so.preset = crvios::sim::Preset::Medium;
-    so.duration_s = 4.0;
-    so.seed = 2;
-    fs::remove_all(so.out_dir);
-    const crvios::sim::SimSetup setup = crvios::sim::prepare_simulation(so);
-    const crvios::sim::SimResult r = crvios::sim::write_simulation(setup, so);
-    REQUIRE(r.frames > 60);
-    return fs::path(so.out_dir);
+    const fs::path out = kRoot / "seq";
+    REQUIRE(crvios::test_support::render_preset(out, crvios::sim::Preset::Medium, 4.0, 2).frames > 60);
+    return out;
   }();
   return dir;
 }

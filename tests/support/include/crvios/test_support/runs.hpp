@@ -1,0 +1,53 @@
+// Running a profile through the host's run path (what `crvios run` does) in
+// tests, and reading back the per-frame log it wrote.
+#pragma once
+
+#include <crvios/host/run/run.hpp>
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace crvios::test_support {
+
+/// Parses `profile_json` (a complete profile, as in profiles/) and runs it on
+/// `dataset` into `out_dir` (removed first), without a progress line.
+/// `groundtruth` overrides the dataset's own ground truth for the ATE.
+run::RunResult run_profile_text(const std::string& profile_json, const std::filesystem::path& dataset,
+                                const std::filesystem::path& out_dir,
+                                const std::optional<std::filesystem::path>& groundtruth = std::nullopt);
+
+/// One row of frames.csv: column name -> text (empty for a missing cell).
+using FrameRow = std::map<std::string, std::string>;
+
+/// All rows of a run's frames.csv in file order. Throws std::runtime_error
+/// when the file cannot be read or has no header.
+std::vector<FrameRow> read_frames_csv(const std::filesystem::path& file);
+
+/// The numeric column `name` of the rows that `keep` accepts (a cell that is
+/// not a number is skipped).
+template <class Keep>
+std::vector<double> column(const std::vector<FrameRow>& rows, const std::string& name, Keep keep) {
+  std::vector<double> out;
+  for (const FrameRow& row : rows) {
+    if (!keep(row)) continue;
+    const auto it = row.find(name);
+    if (it == row.end() || it->second.empty()) continue;
+    try {
+      out.push_back(std::stod(it->second));
+    } catch (const std::exception&) {
+    }
+  }
+  return out;
+}
+
+/// Rows of frames the estimator processed after it had initialized.
+inline bool processed_after_init(const FrameRow& row) {
+  const auto outcome = row.find("outcome"), status = row.find("status");
+  return outcome != row.end() && outcome->second == "processed" && status != row.end() &&
+         status->second != "initializing";
+}
+
+}  // namespace crvios::test_support

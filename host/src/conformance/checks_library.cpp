@@ -12,19 +12,6 @@ namespace crvios::conformance {
 using plugin_host::kind_name;
 using plugin_host::status_name;
 
-namespace {
-
-bool id_charset_ok(const std::string& id) {
-  if (id.empty()) return false;
-  for (const char c : id)
-    if (!(std::islower(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)) || c == '_' ||
-          c == '.' || c == '-'))
-      return false;
-  return true;
-}
-
-}  // namespace
-
 Verdict check_library_load(const PluginRef& ref, const Options&) {
   std::shared_ptr<plugin_host::PluginLibrary> lib;
   try {

@@ -13,15 +13,6 @@ using plugin_host::status_name;
 
 namespace {
 
-bool id_charset_ok(const std::string& id) {
-  if (id.empty()) return false;
-  for (const char c : id)
-    if (!(std::islower(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)) || c == '_' ||
-          c == '.' || c == '-'))
-      return false;
-  return true;
-}
-
 bool is_integer(double v) { return std::isfinite(v) && std::floor(v) == v; }
 
 std::string pid(const crvios_param_info& p) { return std::string(p.id, strnlen(p.id, sizeof p.id)); }

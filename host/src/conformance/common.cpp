@@ -1,5 +1,7 @@
 #include "common.hpp"
 
+#include <cctype>
+
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -147,6 +149,15 @@ FakeEstimator reduced_estimator() {
   for (const auto& p : e.params) e.values.push_back(p.default_value);
   e.cpu = {sizeof(crvios_cpu_spec), 4, 1.5, 0.6};
   return e;
+}
+
+bool id_charset_ok(const std::string& id) {
+  if (id.empty()) return false;
+  for (const char c : id)
+    if (!(std::islower(static_cast<unsigned char>(c)) || std::isdigit(static_cast<unsigned char>(c)) || c == '_' ||
+          c == '.' || c == '-'))
+      return false;
+  return true;
 }
 
 std::string num(double v) {

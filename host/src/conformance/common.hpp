@@ -57,6 +57,9 @@ struct FakeEstimator {
 FakeEstimator canonical_estimator();
 FakeEstimator reduced_estimator();
 
+/// Plugin and parameter ids: non-empty, [a-z0-9_.-] only.
+bool id_charset_ok(const std::string& id);
+
 /// A number as text, shortest form that reads back ("1000", "0.25").
 std::string num(double v);
 /// "frontend.max_features" etc. with a value, as text.

@@ -69,20 +69,20 @@ ParamDescriptor to_descriptor(const crvios_param_info& info) {
   return d;
 }
 
-// ---------------------------------------------------------------- estimator
+// ------------------------------------------------------ what both share
 
-EstimatorInstance::EstimatorInstance(std::shared_ptr<const PluginLibrary> library, const crvios_estimator* raw,
-                                     std::string plugin_id)
+template <class Raw>
+InstanceBase<Raw>::InstanceBase(std::shared_ptr<const PluginLibrary> library, const Raw* raw, std::string plugin_id)
     : library_(std::move(library)), raw_(raw), plugin_id_(std::move(plugin_id)) {}
 
-EstimatorInstance::~EstimatorInstance() { reset(); }
-
-EstimatorInstance::EstimatorInstance(EstimatorInstance&& other) noexcept
+template <class Raw>
+InstanceBase<Raw>::InstanceBase(InstanceBase&& other) noexcept
     : library_(std::move(other.library_)), raw_(other.raw_), plugin_id_(std::move(other.plugin_id_)) {
   other.raw_ = nullptr;
 }
 
-EstimatorInstance& EstimatorInstance::operator=(EstimatorInstance&& other) noexcept {
+template <class Raw>
+InstanceBase<Raw>& InstanceBase<Raw>::operator=(InstanceBase&& other) noexcept {
   if (this != &other) {
     reset();
     library_ = std::move(other.library_);
@@ -93,24 +93,45 @@ EstimatorInstance& EstimatorInstance::operator=(EstimatorInstance&& other) noexc
   return *this;
 }
 
-void EstimatorInstance::reset() {
+template <class Raw>
+void InstanceBase<Raw>::reset() {
   if (raw_ != nullptr) raw_->destroy(raw_);
   raw_ = nullptr;
   library_.reset();  // after destroy: the code must stay mapped until then
 }
 
-std::vector<crvios_param_info> EstimatorInstance::params() const { return read_params(raw_); }
-int32_t EstimatorInstance::param_get(const std::string& id, double* value) const {
+template <class Raw>
+std::vector<crvios_param_info> InstanceBase<Raw>::params() const {
+  return read_params(raw_);
+}
+template <class Raw>
+int32_t InstanceBase<Raw>::param_get(const std::string& id, double* value) const {
   return raw_->param_get(raw_, id.c_str(), value);
 }
-std::optional<double> EstimatorInstance::param(const std::string& id) const {
+template <class Raw>
+std::optional<double> InstanceBase<Raw>::param(const std::string& id) const {
   double v = 0;
   if (param_get(id, &v) != CRVIOS_OK) return std::nullopt;
   return v;
 }
-int32_t EstimatorInstance::set_param(const std::string& id, double value) {
+template <class Raw>
+int32_t InstanceBase<Raw>::set_param(const std::string& id, double value) {
   return raw_->param_set(raw_, id.c_str(), value);
 }
+template <class Raw>
+std::string InstanceBase<Raw>::last_error() const {
+  return read_error(raw_);
+}
+template <class Raw>
+const void* InstanceBase<Raw>::get_extension(const std::string& extension_id) const {
+  return raw_->get_extension ? raw_->get_extension(raw_, extension_id.c_str()) : nullptr;
+}
+
+template class InstanceBase<crvios_estimator>;
+template class InstanceBase<crvios_policy>;
+
+// ---------------------------------------------------------------- estimator
+
 int32_t EstimatorInstance::start() { return raw_->start(raw_); }
 int32_t EstimatorInstance::add_imu(const crvios_imu_sample& sample) { return raw_->add_imu(raw_, &sample); }
 int32_t EstimatorInstance::add_frame(const crvios_frame& frame) { return raw_->add_frame(raw_, &frame); }
@@ -124,53 +145,8 @@ int32_t EstimatorInstance::get_frame_stats(crvios_frame_stats& out) const {
   out.struct_size = sizeof out;
   return raw_->get_frame_stats(raw_, &out);
 }
-std::string EstimatorInstance::last_error() const { return read_error(raw_); }
-const void* EstimatorInstance::get_extension(const std::string& extension_id) const {
-  return raw_->get_extension ? raw_->get_extension(raw_, extension_id.c_str()) : nullptr;
-}
 
 // ------------------------------------------------------------------- policy
-
-PolicyInstance::PolicyInstance(std::shared_ptr<const PluginLibrary> library, const crvios_policy* raw,
-                               std::string plugin_id)
-    : library_(std::move(library)), raw_(raw), plugin_id_(std::move(plugin_id)) {}
-
-PolicyInstance::~PolicyInstance() { reset(); }
-
-PolicyInstance::PolicyInstance(PolicyInstance&& other) noexcept
-    : library_(std::move(other.library_)), raw_(other.raw_), plugin_id_(std::move(other.plugin_id_)) {
-  other.raw_ = nullptr;
-}
-
-PolicyInstance& PolicyInstance::operator=(PolicyInstance&& other) noexcept {
-  if (this != &other) {
-    reset();
-    library_ = std::move(other.library_);
-    raw_ = other.raw_;
-    plugin_id_ = std::move(other.plugin_id_);
-    other.raw_ = nullptr;
-  }
-  return *this;
-}
-
-void PolicyInstance::reset() {
-  if (raw_ != nullptr) raw_->destroy(raw_);
-  raw_ = nullptr;
-  library_.reset();
-}
-
-std::vector<crvios_param_info> PolicyInstance::params() const { return read_params(raw_); }
-int32_t PolicyInstance::param_get(const std::string& id, double* value) const {
-  return raw_->param_get(raw_, id.c_str(), value);
-}
-std::optional<double> PolicyInstance::param(const std::string& id) const {
-  double v = 0;
-  if (param_get(id, &v) != CRVIOS_OK) return std::nullopt;
-  return v;
-}
-int32_t PolicyInstance::set_param(const std::string& id, double value) {
-  return raw_->param_set(raw_, id.c_str(), value);
-}
 
 Decision to_decision(const crvios_decision& abi) {
   Decision out;
@@ -226,9 +202,5 @@ int32_t PolicyInstance::decide(const crvios_frame_context& frame, Decision& out)
   return status;
 }
 int32_t PolicyInstance::frame_done(const crvios_frame_outcome& outcome) { return raw_->frame_done(raw_, &outcome); }
-std::string PolicyInstance::last_error() const { return read_error(raw_); }
-const void* PolicyInstance::get_extension(const std::string& extension_id) const {
-  return raw_->get_extension ? raw_->get_extension(raw_, extension_id.c_str()) : nullptr;
-}
 
 }  // namespace crvios::plugin_host

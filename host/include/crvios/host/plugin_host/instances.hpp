@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace crvios::plugin_host {
@@ -30,20 +31,16 @@ struct ParamDescriptor {
 };
 ParamDescriptor to_descriptor(const crvios_param_info& info);
 
-class EstimatorInstance {
+/// What an estimator and a policy instance have in common: the owned plugin
+/// instance, the library kept loaded while it lives, its parameters, error
+/// text and extensions. `Raw` is crvios_estimator or crvios_policy, whose
+/// vtables share these members' layout by name.
+template <class Raw>
+class InstanceBase {
  public:
-  EstimatorInstance() = default;
-  /// Takes ownership of `raw` (already validated by PluginLibrary).
-  EstimatorInstance(std::shared_ptr<const PluginLibrary> library, const crvios_estimator* raw, std::string plugin_id);
-  ~EstimatorInstance();
-  EstimatorInstance(EstimatorInstance&& other) noexcept;
-  EstimatorInstance& operator=(EstimatorInstance&& other) noexcept;
-  EstimatorInstance(const EstimatorInstance&) = delete;
-  EstimatorInstance& operator=(const EstimatorInstance&) = delete;
-
   explicit operator bool() const { return raw_ != nullptr; }
   const std::string& plugin_id() const { return plugin_id_; }
-  const crvios_estimator* raw() const { return raw_; }
+  const Raw* raw() const { return raw_; }
   const std::shared_ptr<const PluginLibrary>& library() const { return library_; }
 
   /// All parameter descriptors (struct_size set to the host's size).
@@ -52,6 +49,36 @@ class EstimatorInstance {
   /// Current value, nullopt when the plugin refuses the get.
   std::optional<double> param(const std::string& id) const;
   int32_t set_param(const std::string& id, double value);
+  std::string last_error() const;
+  const void* get_extension(const std::string& extension_id) const;
+
+  /// Destroys the instance now (also done by the destructor).
+  void reset();
+
+ protected:
+  InstanceBase() = default;
+  /// Takes ownership of `raw` (already validated by PluginLibrary).
+  InstanceBase(std::shared_ptr<const PluginLibrary> library, const Raw* raw, std::string plugin_id);
+  ~InstanceBase() { reset(); }
+  InstanceBase(InstanceBase&& other) noexcept;
+  InstanceBase& operator=(InstanceBase&& other) noexcept;
+  InstanceBase(const InstanceBase&) = delete;
+  InstanceBase& operator=(const InstanceBase&) = delete;
+
+  std::shared_ptr<const PluginLibrary> library_;
+  const Raw* raw_ = nullptr;
+  std::string plugin_id_;
+};
+
+extern template class InstanceBase<crvios_estimator>;
+extern template class InstanceBase<crvios_policy>;
+
+class EstimatorInstance : public InstanceBase<crvios_estimator> {
+ public:
+  EstimatorInstance() = default;
+  /// Takes ownership of `raw` (already validated by PluginLibrary).
+  EstimatorInstance(std::shared_ptr<const PluginLibrary> library, const crvios_estimator* raw, std::string plugin_id)
+      : InstanceBase(std::move(library), raw, std::move(plugin_id)) {}
 
   int32_t start();
   int32_t add_imu(const crvios_imu_sample& sample);
@@ -59,16 +86,6 @@ class EstimatorInstance {
   /// `out` is zeroed and its struct_size set by the wrapper.
   int32_t get_state(crvios_state& out) const;
   int32_t get_frame_stats(crvios_frame_stats& out) const;
-  std::string last_error() const;
-  const void* get_extension(const std::string& extension_id) const;
-
-  /// Destroys the instance now (also done by the destructor).
-  void reset();
-
- private:
-  std::shared_ptr<const PluginLibrary> library_;
-  const crvios_estimator* raw_ = nullptr;
-  std::string plugin_id_;
 };
 
 /// A policy's answer for one frame (or its initial request at start).
@@ -105,28 +122,14 @@ class DecisionBuffers {
   crvios_diagnostic diagnostics_[kDiagnosticCapacity]{};
 };
 
-class PolicyInstance {
+class PolicyInstance : public InstanceBase<crvios_policy> {
  public:
   static constexpr uint32_t kChangeCapacity = DecisionBuffers::kChangeCapacity;
   static constexpr uint32_t kDiagnosticCapacity = DecisionBuffers::kDiagnosticCapacity;
 
   PolicyInstance() = default;
-  PolicyInstance(std::shared_ptr<const PluginLibrary> library, const crvios_policy* raw, std::string plugin_id);
-  ~PolicyInstance();
-  PolicyInstance(PolicyInstance&& other) noexcept;
-  PolicyInstance& operator=(PolicyInstance&& other) noexcept;
-  PolicyInstance(const PolicyInstance&) = delete;
-  PolicyInstance& operator=(const PolicyInstance&) = delete;
-
-  explicit operator bool() const { return raw_ != nullptr; }
-  const std::string& plugin_id() const { return plugin_id_; }
-  const crvios_policy* raw() const { return raw_; }
-  const std::shared_ptr<const PluginLibrary>& library() const { return library_; }
-
-  std::vector<crvios_param_info> params() const;
-  int32_t param_get(const std::string& id, double* value) const;
-  std::optional<double> param(const std::string& id) const;
-  int32_t set_param(const std::string& id, double value);
+  PolicyInstance(std::shared_ptr<const PluginLibrary> library, const crvios_policy* raw, std::string plugin_id)
+      : InstanceBase(std::move(library), raw, std::move(plugin_id)) {}
 
   /// Calls start with host-owned buffers; the initial parameter requests are
   /// copied into `initial` (drop ignored). Counts above the capacities
@@ -136,15 +139,6 @@ class PolicyInstance {
   int32_t add_resource(const crvios_resource_sample& sample);
   int32_t decide(const crvios_frame_context& frame, Decision& out);
   int32_t frame_done(const crvios_frame_outcome& outcome);
-  std::string last_error() const;
-  const void* get_extension(const std::string& extension_id) const;
-
-  void reset();
-
- private:
-  std::shared_ptr<const PluginLibrary> library_;
-  const crvios_policy* raw_ = nullptr;
-  std::string plugin_id_;
 };
 
 }  // namespace crvios::plugin_host

@@ -47,10 +47,12 @@ Eigen::Vector3d parse_vector(const std::string& option, const std::string& text)
 std::function<int()> add_sim_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("sim", "Render a synthetic EuRoC-format stereo-inertial sequence");
   struct Args {
-    std::string out, trajectory, preset, calib, effects, bias_gyro, bias_accel;
-    double duration = 0, exposure_ms = 15;
+    std::string out, trajectory, preset, calib, effects, bias_gyro, bias_accel, frames_from;
+    double duration = 0, exposure_ms = 15, time_offset_ms = 0;
+    crvios::sim::CalibrationErrorOptions calib_error;
+    bool no_calib_error = false, no_imu_vibration = false;
     uint64_t seed = 1;
-    bool noise_free = false, mono = false, no_images = false;
+    bool noise_free = false, mono = false, no_images = false, clean = false;
     int threads = 0;
   };
   auto args = std::make_shared<Args>();
@@ -62,17 +64,40 @@ std::function<int()> add_sim_command(CLI::App& app) {
   cmd->add_option("--duration", args->duration, "Sequence length in s, the initial rest included (default: whole file / 60 s for a preset)");
   cmd->add_option("--seed", args->seed, "Seed of textures, objects, motion and noise (default 1)");
   cmd->add_option("--calib", args->calib, "Calibration folder with EuRoC sensor.yaml files (default: built-in EuRoC rig)");
+  cmd->add_flag("--clean", args->clean,
+                "The clean renderer (dense texture, no camera effects unless --effects): for unit tests; the default is "
+                "the realistic camera and room, calibrated against real EuRoC frames");
   cmd->add_option("--effects", args->effects,
-                  "Image effects: comma list of blur,exposure,noise, or all/none (default none; all for --preset difficult)");
-  cmd->add_option("--exposure-ms", args->exposure_ms, "Exposure time for motion blur, ms (default 15)");
+                  "With --clean: comma list of blur,exposure,noise, or all/none (default none; all for --preset difficult)");
+  auto* exposure = cmd->add_option("--exposure-ms", args->exposure_ms,
+                                   "Exposure time for motion blur, ms (default 15 with --clean, 6 realistic)");
   cmd->add_flag("--noise-free", args->noise_free, "No IMU noise or bias (unless given), no image noise");
   cmd->add_flag("--mono", args->mono, "cam0 only");
   cmd->add_option("--bias-gyro", args->bias_gyro, "Initial gyro bias x,y,z rad/s (default: file columns or random)");
   cmd->add_option("--bias-accel", args->bias_accel, "Initial accel bias x,y,z m/s^2 (default: file columns or random)");
   cmd->add_flag("--no-images", args->no_images, "Write IMU, ground truth and calibration only");
   cmd->add_option("--threads", args->threads, "Render threads (default: all cores)");
+  auto& ce = args->calib_error;
+  cmd->add_flag("--no-calib-error", args->no_calib_error,
+                "Write the rendered calibration exactly (default: with realistic Kalibr-size errors; none with --clean)");
+  cmd->add_option("--calib-error-focal-px", ce.focal_px, "1-sigma fx, fy error, px (default 0.3)");
+  cmd->add_option("--calib-error-principal-px", ce.principal_px, "1-sigma cx, cy error, px (default 0.5)");
+  cmd->add_option("--calib-error-distortion", ce.distortion, "1-sigma k1, k2 error (default 0.002)");
+  cmd->add_option("--calib-error-rotation-deg", ce.rotation_deg, "1-sigma cam0-IMU rotation error per axis, deg (default 0.1)");
+  cmd->add_option("--calib-error-translation-mm", ce.translation_mm,
+                  "1-sigma cam0-IMU translation error per axis, mm (default 1.5)");
+  cmd->add_option("--calib-error-baseline-mm", ce.baseline_mm, "1-sigma cam0-cam1 translation error per axis, mm (default 0.3)");
+  cmd->add_option("--calib-error-stereo-rotation-deg", ce.stereo_rotation_deg,
+                  "1-sigma cam0-cam1 rotation error per axis, deg (default 0.03)");
+  cmd->add_option("--time-offset-ms", args->time_offset_ms,
+                  "Camera clock late against the IMU by this: the image stamped t was exposed at t - offset (default 0)");
+  cmd->add_flag("--no-imu-vibration", args->no_imu_vibration,
+                "IMU with white noise and bias walk only (default: plus the rotor vibration measured on real V1_01; "
+                "off with --clean)");
+  cmd->add_option("--frames-from", args->frames_from,
+                  "Render frames at the cam0 timestamps of this EuRoC folder (a real clip, for sim-compare)");
 
-  return [args]() -> int {
+  return [args, exposure]() -> int {
     namespace sim = crvios::sim;
     sim::SimOptions o;
     o.out_dir = args->out;
@@ -85,10 +110,21 @@ std::function<int()> add_sim_command(CLI::App& app) {
     o.mono = args->mono;
     o.write_images = !args->no_images;
     o.threads = args->threads;
+    o.frames_from = args->frames_from;
+    o.time_offset_s = args->time_offset_ms * 1e-3;
+    if (!args->clean && !args->no_calib_error) o.calibration_error = args->calib_error;
+    o.imu_vibration = !args->clean && !args->no_imu_vibration;
     if (!(args->exposure_ms > 0 && args->exposure_ms < 50)) throw crvios::InputError("--exposure-ms: expected 0 < ms < 50");
-    o.effects.exposure_time_s = args->exposure_ms * 1e-3;
-    if (!args->effects.empty()) parse_effects(args->effects, o.effects);
-    else if (o.trajectory_path.empty() && o.preset == sim::Preset::Difficult) parse_effects("all", o.effects);
+    if (args->clean) {
+      o.effects.exposure_time_s = args->exposure_ms * 1e-3;
+      if (!args->effects.empty()) parse_effects(args->effects, o.effects);
+      else if (o.trajectory_path.empty() && o.preset == sim::Preset::Difficult) parse_effects("all", o.effects);
+    } else {
+      if (!args->effects.empty()) throw crvios::InputError("--effects: applies to --clean only (the default is realistic)");
+      o.effects = sim::ImageEffects::realistic();
+      o.sparse_texture = sim::SparseTextureOptions{};
+      if (exposure->count() > 0) o.effects.exposure_time_s = args->exposure_ms * 1e-3;
+    }
     if (o.noise_free) o.effects.sensor_noise = false;
     if (!args->bias_gyro.empty()) o.bias_gyro = parse_vector("--bias-gyro", args->bias_gyro);
     if (!args->bias_accel.empty()) o.bias_accel = parse_vector("--bias-accel", args->bias_accel);

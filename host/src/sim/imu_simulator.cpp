@@ -35,6 +35,10 @@ std::vector<ImuRecord> simulate_imu(const Trajectory& trajectory, const ImuCalib
     return Eigen::Vector3d(x, y, z);
   };
 
+  Rng vib_g(stream_id(noise.seed, 0x1A1Full, 3)), vib_a(stream_id(noise.seed, 0x1A1Full, 4));
+  const std::vector<Eigen::Vector3d> extra_g = colored_noise(t_ns.size(), imu.rate_hz, noise.gyro_vibration, vib_g);
+  const std::vector<Eigen::Vector3d> extra_a = colored_noise(t_ns.size(), imu.rate_hz, noise.accel_vibration, vib_a);
+
   std::vector<ImuRecord> out;
   out.reserve(t_ns.size());
   Eigen::Vector3d bg = noise.bias_gyro0, ba = noise.bias_accel0;
@@ -44,8 +48,8 @@ std::vector<ImuRecord> simulate_imu(const Trajectory& trajectory, const ImuCalib
     ideal_imu(trajectory.state(static_cast<double>(t - origin_ns) * 1e-9), imu, r.gyro_i, r.accel_i);
     r.bias_gyro = bg;
     r.bias_accel = ba;
-    r.gyro_i += bg;
-    r.accel_i += ba;
+    r.gyro_i += bg + extra_g[out.size()];
+    r.accel_i += ba + extra_a[out.size()];
     if (noise.white_noise) {
       r.gyro_i += sd_g * draw3(white);
       r.accel_i += sd_a * draw3(white);

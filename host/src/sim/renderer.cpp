@@ -3,6 +3,8 @@
 #include "crvios/host/error.hpp"
 #include "crvios/host/sim/rng.hpp"
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -53,7 +55,7 @@ CameraRays::CameraRays(const CameraCalibration& camera) : width(camera.width), h
 }
 
 void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isometry3d& T_w_c, float weight,
-                   cv::Mat& accum, int row_begin, int row_end) {
+                   cv::Mat& accum, int row_begin, int row_end, const Lighting* lighting, cv::Mat* depth) {
   const Eigen::Matrix3f R = T_w_c.linear().cast<float>();
   const Eigen::Vector3f o = T_w_c.translation().cast<float>();
   const std::vector<int> candidates =
@@ -61,10 +63,18 @@ void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isom
   Hit hit;
   for (int r = row_begin; r < row_end; ++r) {
     float* out = accum.ptr<float>(r);
+    float* z = depth ? depth->ptr<float>(r) : nullptr;
     const size_t base = static_cast<size_t>(r) * static_cast<size_t>(rays.width);
     for (int c = 0; c < rays.width; ++c) {
       const Eigen::Vector3f d = R * rays.ray[base + static_cast<size_t>(c)];
-      if (scene.intersect(o, d, hit, candidates.data(), candidates.size())) out[c] += weight * scene.shade(hit, rays.angle[base + static_cast<size_t>(c)]);
+      if (!scene.intersect(o, d, hit, candidates.data(), candidates.size())) {
+        if (z) z[c] = 0;
+        continue;
+      }
+      float value = weight * scene.shade(hit, rays.angle[base + static_cast<size_t>(c)]);
+      if (lighting) value *= lighting->irradiance(o + hit.t * d, hit.axis, o);
+      out[c] += value;
+      if (z) z[c] = hit.t;
     }
   }
 }
@@ -75,6 +85,32 @@ FrameRenderer::FrameRenderer(const Scene& scene, const Calibration& calibration,
   for (const auto& cam : calibration.cameras) rays_.emplace_back(cam);
   Rng rng(stream_id(seed, 0xE7905u));
   for (double& p : phase_) p = rng.uniform(0.0, 2.0 * M_PI);
+  if (effects_.lighting) lighting_ = Lighting::ceiling_grid(scene.room(), effects_.ambient);
+  for (size_t k = 0; k < calibration.cameras.size(); ++k) {
+    const CameraCalibration& cam = calibration.cameras[k];
+    exposure_.emplace_back(trajectory.t_begin(), trajectory.t_end(), effects_.exposure_step_ratio,
+                           effects_.exposure_steps ? effects_.exposure_step_rate_hz : 0.0, effects_.exposure_max_steps,
+                           stream_id(seed, 0xAE57u, k));
+    vignette_.push_back(effects_.vignetting > 0 ? vignetting_gain(cam.width, cam.height, cam.cx, cam.cy, effects_.vignetting)
+                                                : std::vector<float>());
+  }
+}
+
+ImageEffects ImageEffects::realistic() {
+  ImageEffects e;
+  e.motion_blur = e.velocity_blur = e.sensor_noise = e.exposure_steps = e.lighting = true;
+  e.exposure_time_s = 0.006;
+  e.base_gain = 1.2;
+  e.read_noise_dn = 1.0;
+  e.shot_noise_dn_per_dn = 0.01;
+  e.max_blur_samples = 16;
+  e.vignetting = 0.3;
+  e.optics_blur_px = 0.6;
+  return e;
+}
+
+double FrameRenderer::exposure_time(size_t cam, double t) const {
+  return effects_.exposure_time_s * exposure_.at(cam).factor(t);
 }
 
 Eigen::Isometry3d FrameRenderer::camera_pose(size_t cam, double t) const {
@@ -86,7 +122,7 @@ Eigen::Isometry3d FrameRenderer::camera_pose(size_t cam, double t) const {
 }
 
 double FrameRenderer::gain(size_t cam, double t) const {
-  double g = effects_.base_gain;
+  double g = effects_.base_gain * exposure_.at(cam).factor(t);
   if (effects_.exposure_changes) {
     // Auto-exposure-like drift between ~0.5x and ~1.7x, slightly different
     // per camera (the two EuRoC sensors expose independently).
@@ -99,12 +135,12 @@ double FrameRenderer::gain(size_t cam, double t) const {
 }
 
 int FrameRenderer::blur_samples(size_t cam, double t) const {
-  if (!effects_.motion_blur) return 1;
+  if (!effects_.motion_blur || effects_.velocity_blur) return 1;
   // Image motion over the exposure: rotation (f * |omega| T) plus
   // translation seen at 1 m, sampled every pixel.
   const BodyState s = trajectory_.state(std::clamp(t, trajectory_.t_begin(), trajectory_.t_end()));
   const double f = calibration_.cameras.at(cam).fx;
-  const double px = f * effects_.exposure_time_s * (s.omega_b.norm() + s.v_w_b.norm() / 1.0);
+  const double px = f * exposure_time(cam, t) * (s.omega_b.norm() + s.v_w_b.norm() / 1.0);
   return std::clamp(static_cast<int>(std::ceil(px)), 1, effects_.max_blur_samples);
 }
 
@@ -112,19 +148,41 @@ cv::Mat FrameRenderer::render(size_t cam, double t, uint64_t frame_index) const 
   const CameraRays& rays = rays_.at(cam);
   cv::Mat accum(rays.height, rays.width, CV_32F, cv::Scalar(0));
   const int n = blur_samples(cam, t);
-  const double T = effects_.motion_blur ? effects_.exposure_time_s : 0.0;
-  for (int j = 0; j < n; ++j) {
-    const double tj = t - 0.5 * T + (j + 0.5) * T / n;
-    render_albedo(scene_, rays, camera_pose(cam, tj), 1.0f / static_cast<float>(n), accum, 0, rays.height);
+  const double T = effects_.motion_blur ? exposure_time(cam, t) : 0.0;
+  const Lighting* lighting = effects_.lighting ? &lighting_ : nullptr;
+  if (effects_.motion_blur && effects_.velocity_blur) {
+    cv::Mat depth(rays.height, rays.width, CV_32F), sharp(rays.height, rays.width, CV_32F, cv::Scalar(0));
+    const Eigen::Isometry3d T_w_c = camera_pose(cam, t);
+    render_albedo(scene_, rays, T_w_c, 1.0f, sharp, 0, rays.height, lighting, &depth);
+    // Camera velocities in its own frame (the body's rate and the lever arm
+    // of the camera on the body); zero outside the trajectory.
+    Eigen::Vector3d omega_c = Eigen::Vector3d::Zero(), v_c = Eigen::Vector3d::Zero();
+    if (t >= trajectory_.t_begin() && t <= trajectory_.t_end()) {
+      const BodyState s = trajectory_.state(t);
+      const Eigen::Isometry3d& T_b_c = calibration_.cameras.at(cam).T_b_c;
+      omega_c = T_b_c.linear().transpose() * s.omega_b;
+      const Eigen::Vector3d v_w_c = s.v_w_b + s.q_w_b * s.omega_b.cross(T_b_c.translation());
+      v_c = T_w_c.linear().transpose() * v_w_c;
+    }
+    const CameraCalibration& calib = calibration_.cameras.at(cam);
+    velocity_blur(sharp, depth, rays, omega_c, v_c, calib.fx, calib.fy, T, effects_.max_blur_samples, accum);
+  } else {
+    for (int j = 0; j < n; ++j) {
+      const double tj = t - 0.5 * T + (j + 0.5) * T / n;
+      render_albedo(scene_, rays, camera_pose(cam, tj), 1.0f / static_cast<float>(n), accum, 0, rays.height, lighting);
+    }
   }
+  if (effects_.optics_blur_px > 0) cv::GaussianBlur(accum, accum, cv::Size(0, 0), effects_.optics_blur_px);
+  const std::vector<float>& vignette = vignette_[cam];
   const float scale = static_cast<float>(255.0 * gain(cam, t));
   cv::Mat out(rays.height, rays.width, CV_8U);
   Rng noise(stream_id(seed_, 0x401CEu, frame_index, cam));
   for (int r = 0; r < rays.height; ++r) {
     const float* in = accum.ptr<float>(r);
     uint8_t* o = out.ptr<uint8_t>(r);
+    const float* vig = vignette.empty() ? nullptr : vignette.data() + static_cast<size_t>(r) * static_cast<size_t>(rays.width);
     for (int c = 0; c < rays.width; ++c) {
-      double v = static_cast<double>(in[c] * scale);
+      double v = static_cast<double>(in[c] * scale * (vig ? vig[c] : 1.0f));
       if (effects_.sensor_noise) {
         const double var = effects_.read_noise_dn * effects_.read_noise_dn + effects_.shot_noise_dn_per_dn * std::max(v, 0.0);
         v += std::sqrt(var) * noise.gaussian();

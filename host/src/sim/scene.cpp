@@ -29,7 +29,8 @@ Scene::Scene(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBo
   }
 }
 
-void Scene::add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool procedural, float albedo) {
+void Scene::add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool procedural, float albedo,
+                      const SparseTextureOptions* sparse) {
   for (int axis = 0; axis < 3; ++axis)
     for (int side = 0; side < 2; ++side) {
       Face f;
@@ -41,18 +42,20 @@ void Scene::add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool proced
       f.u_len = static_cast<float>(box.max()[ua] - box.min()[ua]);
       f.v_len = static_cast<float>(box.max()[va] - box.min()[va]);
       const int w = texels(f.u_len, texel_m_), h = texels(f.v_len, texel_m_);
-      cv::Mat base = procedural ? paint_room_texture(w, h, texel_m_, mix64(seed + faces_.size() * 7919u))
-                                : cv::Mat(h, w, CV_8U, cv::Scalar(std::lround(albedo * 255.0f)));
+      const uint64_t face_seed = mix64(seed + faces_.size() * 7919u);
+      cv::Mat base = !procedural ? cv::Mat(h, w, CV_8U, cv::Scalar(std::lround(albedo * 255.0f)))
+                     : sparse    ? paint_sparse_room_texture(w, h, texel_m_, face_seed, *sparse)
+                                 : paint_room_texture(w, h, texel_m_, face_seed);
       f.texture = MipTexture(base);
       faces_.push_back(std::move(f));
     }
 }
 
 Scene Scene::textured(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects,
-                      uint64_t seed, double texel_m) {
+                      uint64_t seed, double texel_m, const SparseTextureOptions* sparse) {
   Scene s(room, objects, texel_m);
-  s.add_faces(room, stream_id(seed, 0x7E27u), true, 0);
-  for (const auto& b : objects) s.add_faces(b, stream_id(seed, 0x7E27u), true, 0);
+  s.add_faces(room, stream_id(seed, 0x7E27u), true, 0, sparse);
+  for (const auto& b : objects) s.add_faces(b, stream_id(seed, 0x7E27u), true, 0, sparse);
   return s;
 }
 
@@ -158,6 +161,7 @@ bool Scene::intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, Hit& h
   hit.u = (o[ua] + best * d[ua] - f.u0) * inv_texel;
   hit.v = (o[va] + best * d[va] - f.v0) * inv_texel;
   hit.cos_incidence = std::max(std::abs(d[f.axis]), 1e-3f);
+  hit.axis = f.axis;
   return true;
 }
 

@@ -1,5 +1,6 @@
 #include "crvios/host/sim/simulator.hpp"
 
+#include "crvios/host/dataset/euroc.hpp"
 #include "crvios/host/dataset/euroc_writer.hpp"
 #include "crvios/host/error.hpp"
 #include "crvios/host/sim/ground_truth_input.hpp"
@@ -91,6 +92,7 @@ SimSetup prepare_simulation(const SimOptions& options) {
   s.calibration = options.calib_dir.empty() ? Calibration::euroc() : read_calibration_folder(options.calib_dir, options.mono);
   if (options.mono && s.calibration.cameras.size() > 1) s.calibration.cameras.resize(1);
   if (s.calibration.cameras.empty()) throw InputError("the calibration has no camera");
+  s.written_calibration = perturb_calibration(s.calibration, options.calibration_error, options.seed);
 
   Eigen::AlignedBox3d room;
   std::optional<Eigen::Vector3d> file_bg, file_ba;
@@ -131,6 +133,14 @@ SimSetup prepare_simulation(const SimOptions& options) {
   const auto first_ns = static_cast<int64_t>(std::ceil(s.trajectory.t_begin() * 1e9));
   s.imu_times_ns = sample_times(s.origin_ns, first_ns, duration, s.calibration.imu.rate_hz);
   s.frame_times_ns = sample_times(s.origin_ns, first_ns, duration, s.calibration.cameras[0].rate_hz);
+  if (!options.frames_from.empty()) {
+    dataset::OpenOptions mono;
+    mono.cameras = 1;
+    // Frames before or after the trajectory see its end pose (a real clip
+    // may start before its ground truth while the rig is still at rest).
+    s.frame_times_ns = dataset::EurocDataset::open(options.frames_from, mono).frame_times_ns();
+    if (s.frame_times_ns.empty()) throw InputError("--frames-from " + options.frames_from + ": no cam0 frame");
+  }
   s.motion = measure_motion(s.trajectory, s.time_of(s.imu_times_ns.front()), s.time_of(s.imu_times_ns.back()));
 
   // The room must hold the rig with a margin; a file outside a sane room
@@ -140,11 +150,16 @@ SimSetup prepare_simulation(const SimOptions& options) {
     if (room.exteriorDistance(p) > 0 || (p - room.min()).minCoeff() < 0.5 || (room.max() - p).minCoeff() < 0.5)
       throw InputError(s.source + ": the trajectory leaves the simulated room's 0.5 m margin");
   const auto objects = place_objects(room, path, 0.9, options.objects, options.seed);
-  s.scene = std::make_unique<Scene>(Scene::textured(room, objects, options.seed));
+  s.scene = std::make_unique<Scene>(Scene::textured(room, objects, options.seed, 0.004,
+                                                    options.sparse_texture ? &*options.sparse_texture : nullptr));
 
   ImuNoiseOptions& n = s.imu_noise;
   n.seed = options.seed;
   n.white_noise = n.bias_random_walk = !options.noise_free;
+  if (options.imu_vibration && !options.noise_free) {
+    n.gyro_vibration = realistic_gyro_vibration();
+    n.accel_vibration = realistic_accel_vibration();
+  }
   Rng bias_rng(stream_id(options.seed, 0xB1A5u));
   const Eigen::Vector3d random_bg(0.01 * bias_rng.gaussian(), 0.01 * bias_rng.gaussian(), 0.01 * bias_rng.gaussian());
   const Eigen::Vector3d random_ba(0.05 * bias_rng.gaussian(), 0.05 * bias_rng.gaussian(), 0.05 * bias_rng.gaussian());
@@ -157,7 +172,7 @@ SimSetup prepare_simulation(const SimOptions& options) {
 SimResult write_simulation(const SimSetup& setup, const SimOptions& options, const ProgressFn& progress) {
   const size_t cams = setup.calibration.cameras.size();
   const dataset::EurocLayout layout = dataset::create_euroc_layout(options.out_dir, static_cast<int>(cams), true);
-  dataset::write_calibration(layout, setup.calibration, true);
+  dataset::write_calibration(layout, setup.written_calibration, true);
   SimResult result;
 
   // IMU and ground truth (cheap; written first so a long render that is
@@ -209,11 +224,24 @@ SimResult write_simulation(const SimSetup& setup, const SimOptions& options, con
     nlohmann::json objects = nlohmann::json::array();
     for (const auto& b : setup.scene->objects()) objects.push_back({{"min", vec(b.min())}, {"max", vec(b.max())}});
     info["objects"] = objects;
-    info["effects"] = {{"motion_blur", options.effects.motion_blur},
-                       {"exposure_changes", options.effects.exposure_changes},
-                       {"sensor_noise", options.effects.sensor_noise},
-                       {"exposure_time_s", options.effects.exposure_time_s}};
+    const ImageEffects& fx = options.effects;
+    info["effects"] = {{"motion_blur", fx.motion_blur},
+                       {"velocity_blur", fx.velocity_blur},
+                       {"exposure_changes", fx.exposure_changes},
+                       {"exposure_steps", fx.exposure_steps},
+                       {"sensor_noise", fx.sensor_noise},
+                       {"exposure_time_s", fx.exposure_time_s},
+                       {"read_noise_dn", fx.read_noise_dn},
+                       {"shot_noise_dn_per_dn", fx.shot_noise_dn_per_dn},
+                       {"lighting", fx.lighting},
+                       {"vignetting", fx.vignetting},
+                       {"optics_blur_px", fx.optics_blur_px},
+                       {"texture", options.sparse_texture ? "sparse" : "dense"}};
+    info["calibration_truth"] = calibration_error_json(setup.calibration, setup.written_calibration);
+    info["time_offset_s"] = options.time_offset_s;
+    info["kalibr_timeshift_cam_imu_s"] = -options.time_offset_s;
     info["imu_noise"] = {{"white_noise", setup.imu_noise.white_noise},
+                         {"vibration", !setup.imu_noise.gyro_vibration.empty()},
                          {"bias_random_walk", setup.imu_noise.bias_random_walk},
                          {"initial_bias_gyro", vec(setup.imu_noise.bias_gyro0)},
                          {"initial_bias_accel", vec(setup.imu_noise.bias_accel0)}};
@@ -236,7 +264,7 @@ SimResult write_simulation(const SimSetup& setup, const SimOptions& options, con
       for (size_t i = next++; i < total && !failed; i = next++) {
         const int64_t t_ns = setup.frame_times_ns[i];
         for (size_t k = 0; k < cams; ++k) {
-          const cv::Mat image = renderer.render(k, setup.time_of(t_ns), i);
+          const cv::Mat image = renderer.render(k, setup.time_of(t_ns) - options.time_offset_s, i);
           const std::string path = cam_csv[k].image_path(t_ns);
           if (!cv::imwrite(path, image, png_params)) throw InputError(path + ": cannot write the image");
         }

@@ -6,9 +6,13 @@
 // discrete at the sample period dt:
 //   white noise   n ~ N(0, (density / sqrt(dt))^2) per sample,
 //   bias          b_{k+1} = b_k + N(0, (random_walk * sqrt(dt))^2).
+// The realistic IMU adds rotor vibration and unmodelled effects as additive
+// Gaussian processes of the spectrum measured on the real EuRoC V1_01 IMU
+// (realistic_gyro_vibration / realistic_accel_vibration).
 #pragma once
 
 #include "crvios/host/calibration.hpp"
+#include "crvios/host/sim/colored_noise.hpp"
 #include "crvios/host/sim/trajectory.hpp"
 
 #include <Eigen/Core>
@@ -24,7 +28,15 @@ struct ImuNoiseOptions {
   Eigen::Vector3d bias_gyro0 = Eigen::Vector3d::Zero();   ///< rad/s, at the first sample
   Eigen::Vector3d bias_accel0 = Eigen::Vector3d::Zero();  ///< m/s^2
   uint64_t seed = 1;
+  /// Extra noise spectra (empty: none), in the IMU frame.
+  std::vector<SpectralBand> gyro_vibration, accel_vibration;
 };
+
+/// The excess of the real V1_01 residual spectrum over the datasheet white
+/// noise, per band and axis (measured with `crvios sim-compare`; see
+/// host/src/sim/README.md).
+std::vector<SpectralBand> realistic_gyro_vibration();
+std::vector<SpectralBand> realistic_accel_vibration();
 
 /// One simulated sample and the true biases it contains.
 struct ImuRecord {

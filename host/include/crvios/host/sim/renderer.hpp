@@ -4,6 +4,7 @@
 #pragma once
 
 #include "crvios/host/calibration.hpp"
+#include "crvios/host/sim/camera_effects.hpp"
 #include "crvios/host/sim/scene.hpp"
 #include "crvios/host/sim/trajectory.hpp"
 
@@ -34,15 +35,18 @@ struct CameraRays {
   double max_off_axis = 0;  ///< largest angle of any pixel's ray from the optical axis (rad)
 };
 
-/// Adds weight * albedo of rows [row_begin, row_end) seen from T_w_c into
-/// accum (CV_32F, height x width). Pixels whose ray leaves the room (camera
-/// outside it) get nothing.
+/// Adds weight * albedo (times the irradiance, with lighting) of rows
+/// [row_begin, row_end) seen from T_w_c into accum (CV_32F, height x width).
+/// Pixels whose ray leaves the room (camera outside it) get nothing. With
+/// depth (CV_32F), writes each pixel's distance along its ray (0: no hit).
 void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isometry3d& T_w_c, float weight,
-                   cv::Mat& accum, int row_begin, int row_end);
+                   cv::Mat& accum, int row_begin, int row_end, const Lighting* lighting = nullptr,
+                   cv::Mat* depth = nullptr);
 
-/// The optional "difficult" image effects.
+/// Image effects. The defaults are the clean renderer (`crvios sim --clean`);
+/// realistic() is what `crvios sim` renders by default.
 struct ImageEffects {
-  bool motion_blur = false;       ///< average of sub-frame renders over the exposure
+  bool motion_blur = false;       ///< blur over the exposure (sub-frame renders, or velocity_blur)
   bool exposure_changes = false;  ///< slowly varying brightness, per camera
   bool sensor_noise = false;      ///< read + shot noise
   double exposure_time_s = 0.015;
@@ -50,6 +54,19 @@ struct ImageEffects {
   double read_noise_dn = 1.5;       ///< sigma, grey levels
   double shot_noise_dn_per_dn = 0.06;  ///< variance added per grey level
   int max_blur_samples = 12;
+
+  bool velocity_blur = false;   ///< motion blur from one render and the per-pixel image motion (cheap)
+  bool exposure_steps = false;  ///< auto-exposure: brightness and exposure time change in steps
+  double exposure_step_ratio = 1.15, exposure_step_rate_hz = 0.5;
+  int exposure_max_steps = 3;
+  bool lighting = false;  ///< ceiling lights (Lambert, inverse square) + ambient
+  float ambient = 0.45f;
+  double vignetting = 0;       ///< gain loss at the image corners (0 = none)
+  double optics_blur_px = 0;   ///< Gaussian sigma of the lens' point spread (0 = none)
+
+  /// The realistic camera, calibrated against real EuRoC V1_01 frames with
+  /// `crvios sim-compare` (host/src/sim/README.md).
+  static ImageEffects realistic();
 };
 
 /// Renders 8-bit frames of a rig moving along a trajectory.
@@ -66,8 +83,11 @@ class FrameRenderer {
   double gain(size_t cam, double t) const;
   /// T_w_c of camera cam at trajectory time t.
   Eigen::Isometry3d camera_pose(size_t cam, double t) const;
-  /// Sub-frame renders the blur uses at time t (1 without blur).
+  /// Sub-frame renders the blur uses at time t (1 without blur, and with
+  /// velocity blur, which renders once).
   int blur_samples(size_t cam, double t) const;
+  /// Exposure time of camera cam at t (auto-exposure steps scale it).
+  double exposure_time(size_t cam, double t) const;
 
   const CameraRays& rays(size_t cam) const { return rays_[cam]; }
 
@@ -79,6 +99,9 @@ class FrameRenderer {
   uint64_t seed_;
   std::vector<CameraRays> rays_;
   double phase_[4] = {0, 0, 0, 0};
+  Lighting lighting_;
+  std::vector<ExposureSteps> exposure_;
+  std::vector<std::vector<float>> vignette_;
 };
 
 }  // namespace crvios::sim

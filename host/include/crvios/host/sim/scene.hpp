@@ -28,13 +28,15 @@ struct Hit {
   int face = -1;
   float u = 0, v = 0;  ///< level-0 texel coordinates on the face
   float cos_incidence = 1;
+  int axis = 0;  ///< the face's normal axis (the normal faces the ray's origin)
 };
 
 class Scene {
  public:
-  /// Room and objects with the procedural texture (deterministic in seed).
+  /// Room and objects with the procedural texture (deterministic in seed):
+  /// dense everywhere, or, with `sparse`, the realistic sparse texture.
   static Scene textured(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects,
-                        uint64_t seed, double texel_m = 0.004);
+                        uint64_t seed, double texel_m = 0.004, const SparseTextureOptions* sparse = nullptr);
   /// Same geometry with a uniform albedo on every face (for tests).
   static Scene uniform(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects,
                        float albedo, double texel_m = 0.004);
@@ -62,7 +64,8 @@ class Scene {
 
  private:
   Scene(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects, double texel_m);
-  void add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool procedural, float albedo);
+  void add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool procedural, float albedo,
+                 const SparseTextureOptions* sparse = nullptr);
 
   Eigen::AlignedBox3d room_;
   std::vector<Eigen::AlignedBox3d> objects_;

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "crvios/host/calibration.hpp"
+#include "crvios/host/sim/calibration_error.hpp"
 #include "crvios/host/sim/imu_simulator.hpp"
 #include "crvios/host/sim/motion_stats.hpp"
 #include "crvios/host/sim/presets.hpp"
@@ -33,11 +34,25 @@ struct SimOptions {
   double duration_s = 0;  ///< sequence length, rest included; <= 0: the whole file / 60 s
   uint64_t seed = 1;
   std::string calib_dir;  ///< a EuRoC folder (or its mav0) with sensor.yaml files; empty: built-in EuRoC rig
-  ImageEffects effects;
+  ImageEffects effects;  ///< default: clean (the CLI's default is ImageEffects::realistic())
+  /// The realistic sparse room texture; empty: the dense texture (clean).
+  std::optional<SparseTextureOptions> sparse_texture;
   bool noise_free = false;  ///< no IMU noise, no bias walk, zero biases (unless given), no image noise
   bool mono = false;        ///< cam0 only
   bool write_images = true;
   int threads = 0;  ///< <= 0: all cores
+  /// A EuRoC folder whose cam0 timestamps the frames are rendered at (to
+  /// compare with a real clip at the same instants); the IMU and ground
+  /// truth still cover the whole duration. Empty: frames at the camera rate.
+  std::string frames_from;
+  /// Errors of the written sensor.yaml files against the rendered rig
+  /// (default none; the CLI's realistic default is CalibrationErrorOptions{}).
+  CalibrationErrorOptions calibration_error = CalibrationErrorOptions::none();
+  /// Camera clock late by this against the IMU: the image stamped t was
+  /// exposed at IMU time t - time_offset_s (Kalibr timeshift_cam_imu = -it).
+  double time_offset_s = 0;
+  /// Rotor vibration and unmodelled IMU effects (realistic_*_vibration()).
+  bool imu_vibration = false;
   std::optional<Eigen::Vector3d> bias_gyro, bias_accel;  ///< initial biases; default: file columns / random
   double stationary_s = 2.0;  ///< preset rest at the start (a real file has its own)
   int objects = 14;           ///< boxes placed in the room
@@ -46,7 +61,8 @@ struct SimOptions {
 
 /// Everything a sequence is made of, decided before any file is written.
 struct SimSetup {
-  Calibration calibration;
+  Calibration calibration;          ///< the rig as rendered (truth)
+  Calibration written_calibration;  ///< what the sensor.yaml files say
   Trajectory trajectory;
   int64_t origin_ns = 0;  ///< wall time of trajectory time 0
   std::vector<int64_t> imu_times_ns, frame_times_ns;

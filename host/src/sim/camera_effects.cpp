@@ -21,10 +21,16 @@ Lighting Lighting::ceiling_grid(const Eigen::AlignedBox3d& room, float ambient) 
                             static_cast<float>(room.min().y() + (j + 0.5) * size.y() / ny), static_cast<float>(z));
   const double h = z - room.min().z();
   l.height2 = static_cast<float>(h * h);
+  // Normalized so that the floor below the lights' centre gets 1 from them
+  // (the sum over all lights, not one).
+  const Eigen::Vector3f centre(static_cast<float>(room.center().x()), static_cast<float>(room.center().y()),
+                               static_cast<float>(room.min().z()));
+  l.scale = 1.0f;
+  l.scale = 1.0f / l.direct(centre, 2, centre + Eigen::Vector3f(0, 0, 1));
   return l;
 }
 
-float Lighting::irradiance(const Eigen::Vector3f& x, int axis, const Eigen::Vector3f& seen_from) const {
+float Lighting::direct(const Eigen::Vector3f& x, int axis, const Eigen::Vector3f& seen_from) const {
   const float side = seen_from[axis] >= x[axis] ? 1.0f : -1.0f;
   float sum = 0;
   for (const Eigen::Vector3f& p : lights) {
@@ -33,7 +39,11 @@ float Lighting::irradiance(const Eigen::Vector3f& x, int axis, const Eigen::Vect
     const float cos_in = side * to[axis] / std::sqrt(d2);
     if (cos_in > 0) sum += cos_in * height2 / d2;
   }
-  return std::min(max_irradiance, ambient + (1.0f - ambient) * sum);
+  return scale * sum;
+}
+
+float Lighting::irradiance(const Eigen::Vector3f& x, int axis, const Eigen::Vector3f& seen_from) const {
+  return std::min(max_irradiance, ambient + (1.0f - ambient) * direct(x, axis, seen_from));
 }
 
 ExposureSteps::ExposureSteps(double t_begin, double t_end, double ratio, double rate_hz, int max_steps,

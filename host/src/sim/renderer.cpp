@@ -100,9 +100,10 @@ ImageEffects ImageEffects::realistic() {
   ImageEffects e;
   e.motion_blur = e.velocity_blur = e.sensor_noise = e.exposure_steps = e.lighting = true;
   e.exposure_time_s = 0.006;
-  e.base_gain = 1.2;
-  e.read_noise_dn = 1.0;
+  e.base_gain = 0.75;
+  e.read_noise_dn = 1.3;
   e.shot_noise_dn_per_dn = 0.01;
+  e.cam1_sensitivity = 0.9;
   e.max_blur_samples = 16;
   e.vignetting = 0.3;
   e.optics_blur_px = 0.6;
@@ -122,7 +123,7 @@ Eigen::Isometry3d FrameRenderer::camera_pose(size_t cam, double t) const {
 }
 
 double FrameRenderer::gain(size_t cam, double t) const {
-  double g = effects_.base_gain * exposure_.at(cam).factor(t);
+  double g = effects_.base_gain * exposure_.at(cam).factor(t) * (cam == 1 ? effects_.cam1_sensitivity : 1.0);
   if (effects_.exposure_changes) {
     // Auto-exposure-like drift between ~0.5x and ~1.7x, slightly different
     // per camera (the two EuRoC sensors expose independently).

@@ -81,7 +81,7 @@ TEST_CASE("vignetting is 1 at the principal point and 1 - strength at the farthe
   CHECK(g[0] > g[59 * 100 + 99]);
 }
 
-TEST_CASE("ceiling lights: the floor under a light is brighter than the floor between walls' corners; walls get less") {
+TEST_CASE("ceiling lights: 1 at the centre of the floor, less in a corner and on a wall") {
   const Eigen::AlignedBox3d room(Eigen::Vector3d(-4, -4, 0), Eigen::Vector3d(4, 4, 4));
   const Lighting l = Lighting::ceiling_grid(room, 0.4f);
   CHECK(l.lights.size() == 9);
@@ -92,7 +92,7 @@ TEST_CASE("ceiling lights: the floor under a light is brighter than the floor be
   CHECK(under > corner);
   CHECK(under > wall);
   CHECK(corner >= 0.4f);
-  CHECK(under <= l.max_irradiance);
+  CHECK(under == doctest::Approx(1.0));  // normalized to 1 at the centre of the floor
 }
 
 TEST_CASE("calibration error: none leaves the rig unchanged; the default is of Kalibr size and seeded") {

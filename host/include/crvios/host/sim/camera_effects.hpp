@@ -16,19 +16,22 @@ namespace crvios::sim {
 struct CameraRays;  // renderer.hpp
 
 /// Point lights on the ceiling of a box room: irradiance at a surface point
-/// = ambient + (1 - ambient) * sum over lights of cos(incidence) * (h / d)^2,
-/// h = the lights' height above the floor (so 1 under a light on the floor
-/// without ambient), no shadows; clamped to max_irradiance.
+/// = ambient + (1 - ambient) * scale * sum over lights of cos(incidence) *
+/// (h / d)^2, h = the lights' height above the floor, scale such that the
+/// floor at the room's centre gets 1; no shadows; clamped to max_irradiance.
 struct Lighting {
   std::vector<Eigen::Vector3f> lights;
   float ambient = 0.45f;
   float height2 = 9.0f;
   float max_irradiance = 1.6f;
+  float scale = 1.0f;
   /// A grid of lights ~3 m apart, 0.2 m below the ceiling of the room.
   static Lighting ceiling_grid(const Eigen::AlignedBox3d& room, float ambient);
   /// x: surface point; axis: its normal axis; the normal faces from x
   /// towards `seen_from`.
   float irradiance(const Eigen::Vector3f& x, int axis, const Eigen::Vector3f& seen_from) const;
+  /// The lights' part alone (scale included).
+  float direct(const Eigen::Vector3f& x, int axis, const Eigen::Vector3f& seen_from) const;
 };
 
 /// Auto-exposure as a camera does it: the exposure level moves in discrete

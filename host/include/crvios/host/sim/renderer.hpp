@@ -62,6 +62,9 @@ struct ImageEffects {
   bool lighting = false;  ///< ceiling lights (Lambert, inverse square) + ambient
   float ambient = 0.45f;
   double vignetting = 0;       ///< gain loss at the image corners (0 = none)
+  /// Sensitivity of cam1 relative to cam0 (two sensors, two AE loops: the
+  /// real V1_01_micro cam1 is 10 % darker, 130 vs 145 grey levels).
+  double cam1_sensitivity = 1.0;
   double optics_blur_px = 0;   ///< Gaussian sigma of the lens' point spread (0 = none)
 
   /// The realistic camera, calibrated against real EuRoC V1_01 frames with

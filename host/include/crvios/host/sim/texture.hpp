@@ -64,10 +64,10 @@ cv::Mat paint_room_texture(int width, int height, double texel_m, uint64_t seed)
 /// surfaces with a fine grain, textured patches over textured_fraction of
 /// the area and dark tape strips with light specks.
 struct SparseTextureOptions {
-  double plain_albedo_min = 0.45, plain_albedo_max = 0.8;
-  double shading_amplitude = 0.05;  ///< of the smooth large-scale variation
+  double plain_albedo_min = 0.2, plain_albedo_max = 0.95;
+  double shading_amplitude = 0.08;  ///< of the smooth large-scale variation
   double grain_amplitude = 0.01;    ///< of the fine grain (fabric, paint)
-  double textured_fraction = 0.12;
+  double textured_fraction = 0.1;
   double patch_min_m = 0.3, patch_max_m = 1.3;
   double patch_contrast = 0.8;      ///< dense texture's contrast inside a patch
   double strips_per_m2 = 0.08;

@@ -98,7 +98,7 @@ FrameRenderer::FrameRenderer(const Scene& scene, const Calibration& calibration,
 
 ImageEffects ImageEffects::realistic() {
   ImageEffects e;
-  e.motion_blur = e.velocity_blur = e.sensor_noise = e.exposure_steps = e.lighting = true;
+  e.motion_blur = e.velocity_blur = e.sensor_noise = e.auto_exposure = e.lighting = true;
   e.exposure_time_s = 0.006;
   e.base_gain = 0.75;
   e.read_noise_dn = 1.3;
@@ -108,6 +108,17 @@ ImageEffects ImageEffects::realistic() {
   e.vignetting = 0.3;
   e.optics_blur_px = 0.6;
   return e;
+}
+
+double FrameRenderer::auto_exposure_factor(double raw_mean, size_t cam, double t) const {
+  if (!effects_.auto_exposure || !(raw_mean > 0)) return 1.0;
+  // One exposure setting for the rig: cam1's lower sensitivity stays
+  // visible, as in the real V1_01 pairs.
+  const double sensitivity = cam == 1 ? effects_.cam1_sensitivity : 1.0;
+  const double wanted = effects_.ae_target_mean * sensitivity / (255.0 * gain(cam, t) * raw_mean);
+  const double steps = std::round(std::log(wanted) / std::log(effects_.exposure_step_ratio));
+  const double bounded = std::clamp(steps, -static_cast<double>(effects_.ae_max_steps), static_cast<double>(effects_.ae_max_steps));
+  return std::pow(effects_.exposure_step_ratio, bounded);
 }
 
 double FrameRenderer::exposure_time(size_t cam, double t) const {
@@ -149,12 +160,21 @@ cv::Mat FrameRenderer::render(size_t cam, double t, uint64_t frame_index) const 
   const CameraRays& rays = rays_.at(cam);
   cv::Mat accum(rays.height, rays.width, CV_32F, cv::Scalar(0));
   const int n = blur_samples(cam, t);
-  const double T = effects_.motion_blur ? exposure_time(cam, t) : 0.0;
+  double T = effects_.motion_blur ? exposure_time(cam, t) : 0.0;
   const Lighting* lighting = effects_.lighting ? &lighting_ : nullptr;
+  const std::vector<float>& vignette = vignette_[cam];
+  auto raw_mean = [&](const cv::Mat& m) {
+    if (vignette.empty()) return cv::mean(m)[0];
+    return cv::mean(m.mul(cv::Mat(m.rows, m.cols, CV_32F, const_cast<float*>(vignette.data()))))[0];
+  };
+  double ae = 1.0;
   if (effects_.motion_blur && effects_.velocity_blur) {
     cv::Mat depth(rays.height, rays.width, CV_32F), sharp(rays.height, rays.width, CV_32F, cv::Scalar(0));
     const Eigen::Isometry3d T_w_c = camera_pose(cam, t);
     render_albedo(scene_, rays, T_w_c, 1.0f, sharp, 0, rays.height, lighting, &depth);
+    // The exposure the camera picks for this view sets its blur length.
+    ae = auto_exposure_factor(raw_mean(sharp), cam, t);
+    T *= ae;
     // Camera velocities in its own frame (the body's rate and the lever arm
     // of the camera on the body); zero outside the trajectory.
     Eigen::Vector3d omega_c = Eigen::Vector3d::Zero(), v_c = Eigen::Vector3d::Zero();
@@ -172,10 +192,10 @@ cv::Mat FrameRenderer::render(size_t cam, double t, uint64_t frame_index) const 
       const double tj = t - 0.5 * T + (j + 0.5) * T / n;
       render_albedo(scene_, rays, camera_pose(cam, tj), 1.0f / static_cast<float>(n), accum, 0, rays.height, lighting);
     }
+    ae = auto_exposure_factor(raw_mean(accum), cam, t);
   }
   if (effects_.optics_blur_px > 0) cv::GaussianBlur(accum, accum, cv::Size(0, 0), effects_.optics_blur_px);
-  const std::vector<float>& vignette = vignette_[cam];
-  const float scale = static_cast<float>(255.0 * gain(cam, t));
+  const float scale = static_cast<float>(255.0 * gain(cam, t) * ae);
   cv::Mat out(rays.height, rays.width, CV_8U);
   Rng noise(stream_id(seed_, 0x401CEu, frame_index, cam));
   for (int r = 0; r < rays.height; ++r) {

@@ -59,6 +59,12 @@ struct ImageEffects {
   bool exposure_steps = false;  ///< auto-exposure: brightness and exposure time change in steps
   double exposure_step_ratio = 1.15, exposure_step_rate_hz = 0.5;
   int exposure_max_steps = 3;
+  /// Auto-exposure from the frame itself: the exposure (time and gain)
+  /// level that brings the mean grey level nearest ae_target_mean, in whole
+  /// steps of exposure_step_ratio (within +-ae_max_steps of base_gain).
+  bool auto_exposure = false;
+  double ae_target_mean = 145;  ///< the real V1_01 frames' mean (both clips: 146, 148)
+  int ae_max_steps = 12;
   bool lighting = false;  ///< ceiling lights (Lambert, inverse square) + ambient
   float ambient = 0.45f;
   double vignetting = 0;       ///< gain loss at the image corners (0 = none)
@@ -89,8 +95,12 @@ class FrameRenderer {
   /// Sub-frame renders the blur uses at time t (1 without blur, and with
   /// velocity blur, which renders once).
   int blur_samples(size_t cam, double t) const;
-  /// Exposure time of camera cam at t (auto-exposure steps scale it).
+  /// Exposure time of camera cam at t (random exposure steps scale it;
+  /// auto-exposure scales it further per frame).
   double exposure_time(size_t cam, double t) const;
+  /// The auto-exposure factor (a whole power of exposure_step_ratio) for a
+  /// raw render of mean albedo x irradiance x vignetting `raw_mean`.
+  double auto_exposure_factor(double raw_mean, size_t cam, double t) const;
 
   const CameraRays& rays(size_t cam) const { return rays_[cam]; }
 

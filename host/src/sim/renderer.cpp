@@ -106,7 +106,7 @@ ImageEffects ImageEffects::realistic() {
   e.cam1_sensitivity = 0.9;
   e.max_blur_samples = 16;
   e.vignetting = 0.3;
-  e.optics_blur_px = 0.6;
+  e.optics_blur_px = 0.4;
   return e;
 }
 

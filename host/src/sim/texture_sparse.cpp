@@ -43,6 +43,15 @@ cv::Mat paint_sparse_room_texture(int width, int height, double texel_m, uint64_
   add_value_noise(img, texel_m, 0.35, 0.5 * o.shading_amplitude, rng);
   add_value_noise(img, texel_m, 2.5 * texel_m, o.grain_amplitude, rng);
 
+  // Plain panels of another albedo (mattresses, boards, posters' backs):
+  // long edges, corners only at their four ends.
+  const auto panels = static_cast<long>(std::floor(o.panels_per_m2 * area + rng.uniform()));
+  for (long k = 0; k < panels; ++k) {
+    const int w = static_cast<int>(rng.uniform(0.3, 1.6) / texel_m), h = static_cast<int>(rng.uniform(0.3, 1.6) / texel_m);
+    fill(img, cv::Rect(static_cast<int>(rng.uniform(-0.5 * w, width)), static_cast<int>(rng.uniform(-0.5 * h, height)), w, h),
+         static_cast<float>(rng.uniform(o.plain_albedo_min, o.plain_albedo_max)));
+  }
+
   // Textured patches until their area reaches the fraction (overlaps make
   // the covered area a little smaller).
   double covered = 0;

@@ -61,15 +61,16 @@ inline float fast_log2(float x) {
 cv::Mat paint_room_texture(int width, int height, double texel_m, uint64_t seed);
 
 /// The realistic texture (texture_sparse.cpp): plain, slightly shaded
-/// surfaces with a fine grain, textured patches over textured_fraction of
+/// surfaces with a fine grain, plain panels, textured patches over textured_fraction of
 /// the area and dark tape strips with light specks.
 struct SparseTextureOptions {
   double plain_albedo_min = 0.2, plain_albedo_max = 0.95;
   double shading_amplitude = 0.08;  ///< of the smooth large-scale variation
   double grain_amplitude = 0.01;    ///< of the fine grain (fabric, paint)
-  double textured_fraction = 0.1;
+  double panels_per_m2 = 0.6;       ///< plain rectangles of another albedo
+  double textured_fraction = 0.12;
   double patch_min_m = 0.3, patch_max_m = 1.3;
-  double patch_contrast = 0.8;      ///< dense texture's contrast inside a patch
+  double patch_contrast = 0.55;     ///< dense texture's contrast inside a patch
   double strips_per_m2 = 0.08;
   double strip_width_m = 0.06;
 };

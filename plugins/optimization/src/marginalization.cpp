@@ -1,0 +1,224 @@
+#include "crvios/optimization/marginalization.hpp"
+
+#include "crvios/optimization/pose_manifold.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace crvios::optimization {
+
+namespace {
+
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// Eigenvalues kept by the thresholds of MarginalizationOptions.
+Eigen::Array<bool, Eigen::Dynamic, 1> significant(const Eigen::VectorXd& eigenvalues,
+                                                  const MarginalizationOptions& options) {
+  const double largest = eigenvalues.size() > 0 ? eigenvalues.maxCoeff() : 0.0;
+  const double threshold = std::max(options.min_eigenvalue, options.relative_eigenvalue * largest);
+  return eigenvalues.array() > threshold;
+}
+
+/// Triggs' correction of a whitened residual and its Jacobian for a robust
+/// loss rho(|r|^2): afterwards 1/2 |r|^2 has the robust gradient rho' J^T r
+/// and a Gauss-Newton Hessian that includes rho'' where it is positive.
+void apply_loss(const ceres::LossFunction& loss, Eigen::VectorXd& r, std::vector<Eigen::MatrixXd>& J) {
+  const double s = r.squaredNorm();
+  double rho[3];
+  loss.Evaluate(s, rho);
+  const double sqrt_rho1 = std::sqrt(rho[1]);
+  double residual_scaling = sqrt_rho1;
+  double alpha_over_s = 0.0;
+  if (s > 0.0 && rho[2] > 0.0) {
+    const double alpha = 1.0 - std::sqrt(1.0 + 2.0 * s * rho[2] / rho[1]);
+    residual_scaling = sqrt_rho1 / (1.0 - alpha);
+    alpha_over_s = alpha / s;
+  }
+  for (Eigen::MatrixXd& Jk : J) Jk = sqrt_rho1 * (Jk - alpha_over_s * r * (r.transpose() * Jk));
+  r *= residual_scaling;
+}
+
+}  // namespace
+
+MarginalizationPrior::MarginalizationPrior(std::vector<Block> blocks, Eigen::MatrixXd J0, Eigen::VectorXd r0)
+    : blocks_(std::move(blocks)), J0_(std::move(J0)), r0_(std::move(r0)) {
+  int offset = 0;
+  for (const Block& b : blocks_) {
+    offsets_.push_back(offset);
+    offset += b.tangent_size;
+    mutable_parameter_block_sizes()->push_back(b.size);
+  }
+  if (offset != J0_.cols() || J0_.rows() != r0_.size() || r0_.size() == 0) {
+    throw std::invalid_argument("MarginalizationPrior: J0 is " + std::to_string(J0_.rows()) + "x" +
+                                std::to_string(J0_.cols()) + " for " + std::to_string(offset) +
+                                " tangent dims and " + std::to_string(r0_.size()) + " residuals");
+  }
+  set_num_residuals(static_cast<int>(r0_.size()));
+}
+
+std::vector<double*> MarginalizationPrior::parameter_blocks() const {
+  std::vector<double*> out;
+  for (const Block& b : blocks_) out.push_back(b.address);
+  return out;
+}
+
+bool MarginalizationPrior::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  Eigen::VectorXd dx(J0_.cols());
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    const Block& b = blocks_[k];
+    if (b.pose) {
+      pose_minus(parameters[k], b.x0.data(), dx.data() + offsets_[k]);
+    } else {
+      for (int i = 0; i < b.size; ++i) dx[offsets_[k] + i] = parameters[k][i] - b.x0[i];
+    }
+  }
+  Eigen::Map<Eigen::VectorXd>(residuals, r0_.size()) = r0_ + J0_ * dx;
+  if (jacobians == nullptr) return true;
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    if (jacobians[k] == nullptr) continue;
+    const Block& b = blocks_[k];
+    const auto J0_k = J0_.middleCols(offsets_[k], b.tangent_size);
+    if (b.pose) {
+      write_lifted_pose_jacobian(J0_k * pose_minus_jacobian(parameters[k], b.x0.data()), jacobians[k]);
+    } else {
+      Eigen::Map<RowMajorMatrix>(jacobians[k], J0_.rows(), b.size) = J0_k;
+    }
+  }
+  return true;
+}
+
+Marginalizer::Marginalizer(MarginalizationOptions options) : options_(options) {}
+
+void Marginalizer::set_pose_block(double* values) {
+  const auto it = blocks_.find(values);
+  if (it != blocks_.end() && !it->second.pose) {
+    throw std::logic_error("Marginalizer::set_pose_block: block already used as Euclidean");
+  }
+  pose_blocks_.insert(values);
+}
+
+void Marginalizer::marginalize_block(double* values) { marginalized_.insert(values); }
+
+Marginalizer::BlockInfo& Marginalizer::block(double* values, int size) {
+  auto it = blocks_.find(values);
+  if (it == blocks_.end()) {
+    const bool pose = pose_blocks_.count(values) != 0;
+    if (pose && size != kPoseSize) {
+      throw std::invalid_argument("Marginalizer: a pose block has size " + std::to_string(size));
+    }
+    it = blocks_.emplace(values, BlockInfo{size, pose, std::vector<double>(values, values + size)}).first;
+    block_order_.push_back(values);
+  } else if (it->second.size != size) {
+    throw std::invalid_argument("Marginalizer: block seen with sizes " + std::to_string(it->second.size) +
+                                " and " + std::to_string(size));
+  }
+  return it->second;
+}
+
+bool Marginalizer::add_residual(const ceres::CostFunction& cost, const ceres::LossFunction* loss,
+                                const std::vector<double*>& blocks) {
+  const std::vector<int32_t>& sizes = cost.parameter_block_sizes();
+  if (sizes.size() != blocks.size()) {
+    throw std::invalid_argument("Marginalizer::add_residual: " + std::to_string(blocks.size()) +
+                                " blocks for a cost function of " + std::to_string(sizes.size()));
+  }
+  const int m = cost.num_residuals();
+  std::vector<RowMajorMatrix> ambient(blocks.size());
+  std::vector<double*> jacobian_ptrs(blocks.size());
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    ambient[k].resize(m, sizes[k]);
+    jacobian_ptrs[k] = ambient[k].data();
+  }
+  Linearized lin;
+  lin.r.resize(m);
+  std::vector<const double*> params(blocks.begin(), blocks.end());
+  if (!cost.Evaluate(params.data(), lin.r.data(), jacobian_ptrs.data()) || !lin.r.allFinite()) return false;
+
+  lin.blocks = blocks;
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    const BlockInfo& info = block(blocks[k], sizes[k]);
+    // Lifted convention: the tangent Jacobian is the first 6 columns.
+    lin.J.push_back(info.pose ? Eigen::MatrixXd(ambient[k].leftCols(kPoseTangentSize)) : Eigen::MatrixXd(ambient[k]));
+    if (!lin.J.back().allFinite()) return false;
+  }
+  if (loss != nullptr) apply_loss(*loss, lin.r, lin.J);
+  residuals_.push_back(std::move(lin));
+  return true;
+}
+
+std::unique_ptr<MarginalizationPrior> Marginalizer::marginalize() const {
+  if (marginalized_.empty()) throw std::logic_error("Marginalizer::marginalize: no block to marginalize");
+  for (const Linearized& lin : residuals_) {
+    const bool touches = std::any_of(lin.blocks.begin(), lin.blocks.end(), [&](double* b) { return marginalized(b); });
+    if (!touches) throw std::logic_error("Marginalizer::marginalize: a residual touches no marginalized block");
+  }
+  // Layout: marginalized blocks first, then the kept ones, in first-seen order.
+  std::unordered_map<double*, int> offset;
+  int m = 0;
+  for (double* b : block_order_) {
+    if (!marginalized(b)) continue;
+    offset[b] = m;
+    m += blocks_.at(b).pose ? kPoseTangentSize : blocks_.at(b).size;
+  }
+  int total = m;
+  std::vector<MarginalizationPrior::Block> kept;
+  for (double* b : block_order_) {
+    if (marginalized(b)) continue;
+    const BlockInfo& info = blocks_.at(b);
+    const int tangent = info.pose ? kPoseTangentSize : info.size;
+    offset[b] = total;
+    total += tangent;
+    kept.push_back({b, info.size, tangent, info.pose, info.x0});
+  }
+  const int n = total - m;
+  if (n == 0) return nullptr;
+
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(total, total);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(total);
+  for (const Linearized& lin : residuals_) {
+    for (std::size_t a = 0; a < lin.blocks.size(); ++a) {
+      const int oa = offset.at(lin.blocks[a]);
+      const Eigen::MatrixXd& Ja = lin.J[a];
+      g.segment(oa, Ja.cols()) += Ja.transpose() * lin.r;
+      for (std::size_t c = 0; c < lin.blocks.size(); ++c) {
+        const Eigen::MatrixXd& Jc = lin.J[c];
+        H.block(oa, offset.at(lin.blocks[c]), Ja.cols(), Jc.cols()) += Ja.transpose() * Jc;
+      }
+    }
+  }
+
+  Eigen::MatrixXd H_prior = H.bottomRightCorner(n, n);
+  Eigen::VectorXd g_prior = g.tail(n);
+  if (m > 0) {
+    const Eigen::MatrixXd H_mm = 0.5 * (H.topLeftCorner(m, m) + H.topLeftCorner(m, m).transpose());
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H_mm);
+    const auto keep = significant(eig.eigenvalues(), options_);
+    const Eigen::VectorXd inv = keep.select(eig.eigenvalues().cwiseInverse(), 0.0);
+    const Eigen::MatrixXd H_mm_pinv = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+    const Eigen::MatrixXd H_nm = H.bottomLeftCorner(n, m);
+    H_prior -= H_nm * H_mm_pinv * H_nm.transpose();
+    g_prior -= H_nm * (H_mm_pinv * g.head(m));
+  }
+  H_prior = 0.5 * (H_prior + H_prior.transpose()).eval();
+
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H_prior);
+  const auto keep = significant(eig.eigenvalues(), options_);
+  const int rank = static_cast<int>(keep.count());
+  if (rank == 0) return nullptr;
+  Eigen::MatrixXd J0(rank, n);
+  Eigen::VectorXd r0(rank);
+  int row = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!keep[i]) continue;
+    const double s = std::sqrt(eig.eigenvalues()[i]);
+    J0.row(row) = s * eig.eigenvectors().col(i).transpose();
+    r0[row] = eig.eigenvectors().col(i).dot(g_prior) / s;
+    ++row;
+  }
+  return std::make_unique<MarginalizationPrior>(std::move(kept), std::move(J0), std::move(r0));
+}
+
+}  // namespace crvios::optimization

@@ -1,0 +1,151 @@
+#include "crvios/optimization/reprojection_factors.hpp"
+
+#include "crvios/optimization/pose_manifold.hpp"
+
+#include <crvios/common/geometry/so3.hpp>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace crvios::optimization {
+
+using common::skew;
+using Matrix23 = Eigen::Matrix<double, 2, 3>;
+using Matrix26 = Eigen::Matrix<double, 2, 6>;
+
+namespace {
+
+void check_arguments(const std::shared_ptr<const common::CameraModel>& camera, double sigma_px, const char* who) {
+  if (!camera) throw std::invalid_argument(std::string(who) + ": null camera");
+  if (!std::isfinite(sigma_px) || sigma_px <= 0.0) {
+    throw std::invalid_argument(std::string(who) + ": sigma_px must be finite and > 0, got " +
+                                std::to_string(sigma_px));
+  }
+}
+
+/// Whitened pixel residual of p_c and, if wanted, d r / d p_c. False when the
+/// point is not in front of the camera.
+bool pixel_residual(const common::CameraModel& camera, const Eigen::Vector3d& p_c, const Eigen::Vector2d& uv,
+                    double inv_sigma, double* residuals, Matrix23* J_r_pc) {
+  if (!(p_c.z() >= kMinDepth)) return false;
+  Matrix23 J_uv_pc;
+  const Eigen::Vector2d predicted = camera.project(p_c, J_r_pc != nullptr ? &J_uv_pc : nullptr);
+  Eigen::Map<Eigen::Vector2d>{residuals} = inv_sigma * (predicted - uv);
+  if (J_r_pc != nullptr) *J_r_pc = inv_sigma * J_uv_pc;
+  return true;
+}
+
+/// d p_c / d(T_b_c tangent) of p_c = R_b_c^T (p_b - p_b_c) with p_b held
+/// fixed; the inverse-depth factor adds the anchor side, where p_b moves too.
+Eigen::Matrix<double, 3, 6> d_pc_d_extrinsic_outer(const Eigen::Matrix3d& R_c_b, const Eigen::Vector3d& p_c) {
+  Eigen::Matrix<double, 3, 6> J;
+  J.leftCols<3>() = -R_c_b;
+  J.rightCols<3>() = skew(p_c);
+  return J;
+}
+
+/// A pose block as a rotation matrix and a translation.
+struct Rigid {
+  Eigen::Matrix3d R;
+  Eigen::Vector3d p;
+};
+Rigid rigid(const double* pose) { return {pose_rotation(pose).toRotationMatrix(), pose_position(pose)}; }
+
+}  // namespace
+
+InverseDepthFactor::InverseDepthFactor(std::shared_ptr<const common::CameraModel> camera,
+                                       const Eigen::Vector2d& anchor_normalized, const Eigen::Vector2d& target_uv,
+                                       double sigma_px)
+    : camera_(std::move(camera)), f_a_(anchor_normalized.x(), anchor_normalized.y(), 1.0), uv_(target_uv) {
+  check_arguments(camera_, sigma_px, "InverseDepthFactor");
+  inv_sigma_ = 1.0 / sigma_px;
+}
+
+bool InverseDepthFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const double rho = parameters[3][0];
+  if (!(rho > 0.0)) return false;
+  const auto [R_w_ba, p_w_ba] = rigid(parameters[0]);
+  const auto [R_w_bt, p_w_bt] = rigid(parameters[1]);
+  const auto [R_b_c, p_b_c] = rigid(parameters[2]);
+
+  const Eigen::Vector3d p_ca = f_a_ / rho;
+  const Eigen::Vector3d p_ba = R_b_c * p_ca + p_b_c;
+  const Eigen::Vector3d p_w = R_w_ba * p_ba + p_w_ba;
+  const Eigen::Vector3d p_bt = R_w_bt.transpose() * (p_w - p_w_bt);
+  const Eigen::Matrix3d R_c_b = R_b_c.transpose();
+  const Eigen::Vector3d p_ct = R_c_b * (p_bt - p_b_c);
+
+  Matrix23 J_r_pc;
+  if (!pixel_residual(*camera_, p_ct, uv_, inv_sigma_, residuals, jacobians != nullptr ? &J_r_pc : nullptr)) {
+    return false;
+  }
+  if (jacobians == nullptr) return true;
+
+  const Eigen::Matrix3d R_ct_w = R_c_b * R_w_bt.transpose();
+  if (jacobians[0] != nullptr) {
+    Matrix26 J;
+    J.leftCols<3>() = J_r_pc * R_ct_w;
+    J.rightCols<3>() = J_r_pc * R_ct_w * R_w_ba * -skew(p_ba);
+    write_lifted_pose_jacobian(J, jacobians[0]);
+  }
+  if (jacobians[1] != nullptr) {
+    Matrix26 J;
+    J.leftCols<3>() = -J_r_pc * R_ct_w;
+    J.rightCols<3>() = J_r_pc * R_c_b * skew(p_bt);
+    write_lifted_pose_jacobian(J, jacobians[1]);
+  }
+  const Eigen::Matrix3d R_ct_ca = R_ct_w * R_w_ba * R_b_c;
+  if (jacobians[2] != nullptr) {
+    // T_b_c enters twice: where the anchor ray leaves the anchor camera, and
+    // where the point enters the target camera.
+    Eigen::Matrix<double, 3, 6> J_pc = d_pc_d_extrinsic_outer(R_c_b, p_ct);
+    J_pc.leftCols<3>() += R_ct_w * R_w_ba;
+    J_pc.rightCols<3>() += -R_ct_ca * skew(p_ca);
+    write_lifted_pose_jacobian(J_r_pc * J_pc, jacobians[2]);
+  }
+  if (jacobians[3] != nullptr) {
+    Eigen::Map<Eigen::Vector2d>{jacobians[3]} = J_r_pc * R_ct_ca * (-f_a_ / (rho * rho));
+  }
+  return true;
+}
+
+PointFactor::PointFactor(std::shared_ptr<const common::CameraModel> camera, const Eigen::Vector2d& uv,
+                         double sigma_px)
+    : camera_(std::move(camera)), uv_(uv) {
+  check_arguments(camera_, sigma_px, "PointFactor");
+  inv_sigma_ = 1.0 / sigma_px;
+}
+
+bool PointFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const auto [R_w_b, p_w_b] = rigid(parameters[0]);
+  const auto [R_b_c, p_b_c] = rigid(parameters[1]);
+  const Eigen::Map<const Eigen::Vector3d> p_w(parameters[2]);
+
+  const Eigen::Vector3d p_b = R_w_b.transpose() * (p_w - p_w_b);
+  const Eigen::Matrix3d R_c_b = R_b_c.transpose();
+  const Eigen::Vector3d p_c = R_c_b * (p_b - p_b_c);
+
+  Matrix23 J_r_pc;
+  if (!pixel_residual(*camera_, p_c, uv_, inv_sigma_, residuals, jacobians != nullptr ? &J_r_pc : nullptr)) {
+    return false;
+  }
+  if (jacobians == nullptr) return true;
+
+  const Eigen::Matrix3d R_c_w = R_c_b * R_w_b.transpose();
+  if (jacobians[0] != nullptr) {
+    Matrix26 J;
+    J.leftCols<3>() = -J_r_pc * R_c_w;
+    J.rightCols<3>() = J_r_pc * R_c_b * skew(p_b);
+    write_lifted_pose_jacobian(J, jacobians[0]);
+  }
+  if (jacobians[1] != nullptr) {
+    write_lifted_pose_jacobian(J_r_pc * d_pc_d_extrinsic_outer(R_c_b, p_c), jacobians[1]);
+  }
+  if (jacobians[2] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>{jacobians[2]} = J_r_pc * R_c_w;
+  }
+  return true;
+}
+
+}  // namespace crvios::optimization

@@ -1,0 +1,46 @@
+#include "crvios/optimization/solver_options.hpp"
+
+#include <ceres/types.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace crvios::optimization {
+
+ceres::Solver::Options make_solver_options(const SolverSettings& settings) {
+  if (settings.max_iterations < 1) {
+    throw std::invalid_argument("make_solver_options: max_iterations must be >= 1, got " +
+                                std::to_string(settings.max_iterations));
+  }
+  if (!std::isfinite(settings.max_time_seconds) || settings.max_time_seconds <= 0.0) {
+    throw std::invalid_argument("make_solver_options: max_time_seconds must be finite and > 0, got " +
+                                std::to_string(settings.max_time_seconds));
+  }
+  ceres::Solver::Options options;
+  options.max_num_iterations = settings.max_iterations;
+  options.max_solver_time_in_seconds = settings.max_time_seconds;
+  options.minimizer_type = ceres::TRUST_REGION;
+  options.trust_region_strategy_type = ceres::DOGLEG;
+  options.num_threads = 1;
+  options.minimizer_progress_to_stdout = false;
+  options.logging_type = ceres::SILENT;
+  switch (settings.linear_solver) {
+    case LinearSolver::DenseSchur:
+      options.linear_solver_type = ceres::DENSE_SCHUR;
+      break;
+    case LinearSolver::SparseNormalCholesky:
+      options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+      if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
+        options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+      } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)) {
+        options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+      } else {
+        throw std::invalid_argument("make_solver_options: this Ceres has no sparse linear algebra library");
+      }
+      break;
+  }
+  return options;
+}
+
+}  // namespace crvios::optimization

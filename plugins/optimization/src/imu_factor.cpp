@@ -5,6 +5,7 @@
 #include <crvios/common/geometry/so3.hpp>
 
 #include <stdexcept>
+#include <string>
 
 namespace crvios::optimization {
 
@@ -15,7 +16,11 @@ using Matrix15x9 = Eigen::Matrix<double, 15, 9>;
 ImuFactor::ImuFactor(std::shared_ptr<const ImuPreintegration> preintegration, const Eigen::Vector3d& g_w)
     : preintegration_(std::move(preintegration)), g_w_(g_w) {
   if (!preintegration_) throw std::invalid_argument("ImuFactor: null preintegration");
-  if (preintegration_->step_count() == 0) throw std::invalid_argument("ImuFactor: preintegration has no step");
+  try {
+    (void)preintegration_->sqrt_information();
+  } catch (const std::logic_error& e) {
+    throw std::invalid_argument(std::string("ImuFactor: unusable preintegration: ") + e.what());
+  }
 }
 
 bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {

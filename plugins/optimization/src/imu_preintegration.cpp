@@ -61,6 +61,7 @@ void ImuPreintegration::reset_integration() {
   dt_ = 0.0;
   covariance_.setZero();
   sqrt_information_.setZero();
+  sqrt_information_valid_ = false;
   bias_jacobian_.setZero();
 }
 
@@ -131,13 +132,19 @@ void ImuPreintegration::integrate_step(const ImuMeasurement& s0, const ImuMeasur
 
   // S = L^-1 with covariance = L L^T gives S^T S = covariance^-1; computed
   // here so that the factors can read it from const, concurrent Evaluate().
+  // After a single step the covariance has rank 6 + 6 (six noise inputs
+  // drive the nine kinematic errors); it is positive definite from the
+  // second step on.
   const Eigen::LLT<Matrix15> llt(covariance_);
-  if (llt.info() != Eigen::Success) throw std::runtime_error("ImuPreintegration: covariance is not positive definite");
-  sqrt_information_ = llt.matrixL().solve(Matrix15::Identity());
+  sqrt_information_valid_ = llt.info() == Eigen::Success;
+  if (sqrt_information_valid_) sqrt_information_ = llt.matrixL().solve(Matrix15::Identity());
 }
 
 const ImuPreintegration::Matrix15& ImuPreintegration::sqrt_information() const {
-  if (samples_.size() < 2) throw std::logic_error("ImuPreintegration::sqrt_information: no step integrated");
+  if (!sqrt_information_valid_) {
+    throw std::logic_error("ImuPreintegration::sqrt_information: covariance not positive definite after " +
+                           std::to_string(step_count()) + " step(s)");
+  }
   return sqrt_information_;
 }
 

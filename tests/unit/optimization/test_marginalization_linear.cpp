@@ -4,6 +4,7 @@
 
 #include <doctest/doctest.h>
 
+#include <Eigen/LU>
 #include <Eigen/QR>
 #include <random>
 

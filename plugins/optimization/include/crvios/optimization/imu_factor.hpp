@@ -43,7 +43,8 @@ inline constexpr int kSpeedBiasSize = 9;
 class ImuFactor final : public ceres::SizedCostFunction<15, 7, 9, 7, 9> {
  public:
   /// g_w: gravity in the world frame, e.g. (0, 0, -9.81). Throws
-  /// std::invalid_argument on a null preintegration or one without a step.
+  /// std::invalid_argument on a null preintegration or one whose covariance
+  /// is not positive definite yet (fewer than two steps).
   ImuFactor(std::shared_ptr<const ImuPreintegration> preintegration, const Eigen::Vector3d& g_w);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;

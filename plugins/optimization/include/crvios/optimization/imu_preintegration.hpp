@@ -118,7 +118,8 @@ class ImuPreintegration {
   const Matrix15& covariance() const { return covariance_; }
   /// Lower-triangular S = L^-1 (covariance = L L^T), so S^T S = covariance^-1:
   /// S r is the whitened residual.
-  /// Throws std::logic_error before the first step (covariance zero).
+  /// Throws std::logic_error while the covariance is not positive definite:
+  /// before the second step (one step has six noise inputs for nine errors).
   const Matrix15& sqrt_information() const;
 
   /// First-order bias Jacobians (Forster's J^R_g, J^v_g, J^v_a, J^p_g, J^p_a).
@@ -139,6 +140,7 @@ class ImuPreintegration {
   double dt_ = 0.0;
   Matrix15 covariance_ = Matrix15::Zero();
   Matrix15 sqrt_information_ = Matrix15::Zero();
+  bool sqrt_information_valid_ = false;
   Eigen::Matrix<double, 9, 6> bias_jacobian_ = Eigen::Matrix<double, 9, 6>::Zero();
 };
 

@@ -52,6 +52,33 @@ struct Rigid {
 };
 Rigid rigid(const double* pose) { return {pose_rotation(pose).toRotationMatrix(), pose_position(pose)}; }
 
+/// A world point seen from target body pose T_w_b through extrinsic T_b_c:
+/// the shared second half of both factors.
+struct TargetView {
+  Eigen::Vector3d p_b, p_c;
+  Eigen::Matrix3d R_c_b, R_c_w;
+  Matrix23 J_r_pc;  ///< set when Jacobians are wanted
+};
+
+/// Residual of p_w in the target camera; false when it is not in front.
+bool view_from_target(const common::CameraModel& camera, const Rigid& T_w_b, const Rigid& T_b_c,
+                      const Eigen::Vector3d& p_w, const Eigen::Vector2d& uv, double inv_sigma, double* residuals,
+                      bool want_jacobians, TargetView& view) {
+  view.p_b = T_w_b.R.transpose() * (p_w - T_w_b.p);
+  view.R_c_b = T_b_c.R.transpose();
+  view.p_c = view.R_c_b * (view.p_b - T_b_c.p);
+  view.R_c_w = view.R_c_b * T_w_b.R.transpose();
+  return pixel_residual(camera, view.p_c, uv, inv_sigma, residuals, want_jacobians ? &view.J_r_pc : nullptr);
+}
+
+/// d r / d(target pose tangent).
+Matrix26 target_pose_jacobian(const TargetView& view) {
+  Matrix26 J;
+  J.leftCols<3>() = -view.J_r_pc * view.R_c_w;
+  J.rightCols<3>() = view.J_r_pc * view.R_c_b * skew(view.p_b);
+  return J;
+}
+
 }  // namespace
 
 InverseDepthFactor::InverseDepthFactor(std::shared_ptr<const common::CameraModel> camera,
@@ -65,47 +92,36 @@ InverseDepthFactor::InverseDepthFactor(std::shared_ptr<const common::CameraModel
 bool InverseDepthFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const double rho = parameters[3][0];
   if (!(rho > 0.0)) return false;
-  const auto [R_w_ba, p_w_ba] = rigid(parameters[0]);
-  const auto [R_w_bt, p_w_bt] = rigid(parameters[1]);
-  const auto [R_b_c, p_b_c] = rigid(parameters[2]);
-
+  const Rigid T_w_ba = rigid(parameters[0]);
+  const Rigid T_b_c = rigid(parameters[2]);
   const Eigen::Vector3d p_ca = f_a_ / rho;
-  const Eigen::Vector3d p_ba = R_b_c * p_ca + p_b_c;
-  const Eigen::Vector3d p_w = R_w_ba * p_ba + p_w_ba;
-  const Eigen::Vector3d p_bt = R_w_bt.transpose() * (p_w - p_w_bt);
-  const Eigen::Matrix3d R_c_b = R_b_c.transpose();
-  const Eigen::Vector3d p_ct = R_c_b * (p_bt - p_b_c);
-
-  Matrix23 J_r_pc;
-  if (!pixel_residual(*camera_, p_ct, uv_, inv_sigma_, residuals, jacobians != nullptr ? &J_r_pc : nullptr)) {
+  const Eigen::Vector3d p_ba = T_b_c.R * p_ca + T_b_c.p;
+  const Eigen::Vector3d p_w = T_w_ba.R * p_ba + T_w_ba.p;
+  TargetView view;
+  if (!view_from_target(*camera_, rigid(parameters[1]), T_b_c, p_w, uv_, inv_sigma_, residuals, jacobians != nullptr,
+                        view)) {
     return false;
   }
   if (jacobians == nullptr) return true;
 
-  const Eigen::Matrix3d R_ct_w = R_c_b * R_w_bt.transpose();
   if (jacobians[0] != nullptr) {
     Matrix26 J;
-    J.leftCols<3>() = J_r_pc * R_ct_w;
-    J.rightCols<3>() = J_r_pc * R_ct_w * R_w_ba * -skew(p_ba);
+    J.leftCols<3>() = view.J_r_pc * view.R_c_w;
+    J.rightCols<3>() = view.J_r_pc * view.R_c_w * T_w_ba.R * -skew(p_ba);
     write_lifted_pose_jacobian(J, jacobians[0]);
   }
-  if (jacobians[1] != nullptr) {
-    Matrix26 J;
-    J.leftCols<3>() = -J_r_pc * R_ct_w;
-    J.rightCols<3>() = J_r_pc * R_c_b * skew(p_bt);
-    write_lifted_pose_jacobian(J, jacobians[1]);
-  }
-  const Eigen::Matrix3d R_ct_ca = R_ct_w * R_w_ba * R_b_c;
+  if (jacobians[1] != nullptr) write_lifted_pose_jacobian(target_pose_jacobian(view), jacobians[1]);
+  const Eigen::Matrix3d R_ct_ca = view.R_c_w * T_w_ba.R * T_b_c.R;
   if (jacobians[2] != nullptr) {
     // T_b_c enters twice: where the anchor ray leaves the anchor camera, and
     // where the point enters the target camera.
-    Eigen::Matrix<double, 3, 6> J_pc = d_pc_d_extrinsic_outer(R_c_b, p_ct);
-    J_pc.leftCols<3>() += R_ct_w * R_w_ba;
+    Eigen::Matrix<double, 3, 6> J_pc = d_pc_d_extrinsic_outer(view.R_c_b, view.p_c);
+    J_pc.leftCols<3>() += view.R_c_w * T_w_ba.R;
     J_pc.rightCols<3>() += -R_ct_ca * skew(p_ca);
-    write_lifted_pose_jacobian(J_r_pc * J_pc, jacobians[2]);
+    write_lifted_pose_jacobian(view.J_r_pc * J_pc, jacobians[2]);
   }
   if (jacobians[3] != nullptr) {
-    Eigen::Map<Eigen::Vector2d>{jacobians[3]} = J_r_pc * R_ct_ca * (-f_a_ / (rho * rho));
+    Eigen::Map<Eigen::Vector2d>{jacobians[3]} = view.J_r_pc * R_ct_ca * (-f_a_ / (rho * rho));
   }
   return true;
 }
@@ -118,32 +134,19 @@ PointFactor::PointFactor(std::shared_ptr<const common::CameraModel> camera, cons
 }
 
 bool PointFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const auto [R_w_b, p_w_b] = rigid(parameters[0]);
-  const auto [R_b_c, p_b_c] = rigid(parameters[1]);
   const Eigen::Map<const Eigen::Vector3d> p_w(parameters[2]);
-
-  const Eigen::Vector3d p_b = R_w_b.transpose() * (p_w - p_w_b);
-  const Eigen::Matrix3d R_c_b = R_b_c.transpose();
-  const Eigen::Vector3d p_c = R_c_b * (p_b - p_b_c);
-
-  Matrix23 J_r_pc;
-  if (!pixel_residual(*camera_, p_c, uv_, inv_sigma_, residuals, jacobians != nullptr ? &J_r_pc : nullptr)) {
+  TargetView view;
+  if (!view_from_target(*camera_, rigid(parameters[0]), rigid(parameters[1]), p_w, uv_, inv_sigma_, residuals,
+                        jacobians != nullptr, view)) {
     return false;
   }
   if (jacobians == nullptr) return true;
-
-  const Eigen::Matrix3d R_c_w = R_c_b * R_w_b.transpose();
-  if (jacobians[0] != nullptr) {
-    Matrix26 J;
-    J.leftCols<3>() = -J_r_pc * R_c_w;
-    J.rightCols<3>() = J_r_pc * R_c_b * skew(p_b);
-    write_lifted_pose_jacobian(J, jacobians[0]);
-  }
+  if (jacobians[0] != nullptr) write_lifted_pose_jacobian(target_pose_jacobian(view), jacobians[0]);
   if (jacobians[1] != nullptr) {
-    write_lifted_pose_jacobian(J_r_pc * d_pc_d_extrinsic_outer(R_c_b, p_c), jacobians[1]);
+    write_lifted_pose_jacobian(view.J_r_pc * d_pc_d_extrinsic_outer(view.R_c_b, view.p_c), jacobians[1]);
   }
   if (jacobians[2] != nullptr) {
-    Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>{jacobians[2]} = J_r_pc * R_c_w;
+    Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>{jacobians[2]} = view.J_r_pc * view.R_c_w;
   }
   return true;
 }

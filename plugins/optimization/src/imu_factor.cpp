@@ -2,14 +2,14 @@
 
 #include "crvios/optimization/pose_manifold.hpp"
 
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
 
 #include <stdexcept>
 #include <string>
 
 namespace crvios::optimization {
 
-using common::skew;
+using core::skew;
 using Matrix15x6 = Eigen::Matrix<double, 15, 6>;
 using Matrix15x9 = Eigen::Matrix<double, 15, 9>;
 
@@ -48,7 +48,7 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
 
   Eigen::Matrix<double, 15, 1> r;
   r.segment<3>(P) = Rt_i * dp_w - d.p;
-  r.segment<3>(T) = common::log_quat(d.q.conjugate() * q_i.conjugate() * q_j);
+  r.segment<3>(T) = core::log_quat(d.q.conjugate() * q_i.conjugate() * q_j);
   r.segment<3>(V) = Rt_i * dv_w - d.v;
   r.segment<3>(BG) = sb_j.segment<3>(3) - sb_i.segment<3>(3);
   r.segment<3>(BA) = sb_j.segment<3>(6) - sb_i.segment<3>(6);
@@ -58,7 +58,7 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
   if (jacobians == nullptr) return true;
 
   const Eigen::Vector3d r_theta = r.segment<3>(T);
-  const Eigen::Matrix3d Jr_inv = common::right_jacobian_inverse(r_theta);
+  const Eigen::Matrix3d Jr_inv = core::right_jacobian_inverse(r_theta);
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
 
   if (jacobians[0] != nullptr) {
@@ -75,7 +75,7 @@ bool ImuFactor::Evaluate(double const* const* parameters, double* residuals, dou
     J.block<3, 3>(P, 0) = -Rt_i * dt;
     J.block<3, 3>(P, 3) = -pre.d_p_d_bg();
     J.block<3, 3>(P, 6) = -pre.d_p_d_ba();
-    J.block<3, 3>(T, 3) = -Jr_inv * common::exp_so3(r_theta).transpose() * common::right_jacobian(phi_bg) *
+    J.block<3, 3>(T, 3) = -Jr_inv * core::exp_so3(r_theta).transpose() * core::right_jacobian(phi_bg) *
                           pre.d_theta_d_bg();
     J.block<3, 3>(V, 0) = -Rt_i;
     J.block<3, 3>(V, 3) = -pre.d_v_d_bg();

@@ -1,6 +1,6 @@
 #include "crvios/optimization/imu_preintegration.hpp"
 
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
 
 #include <Eigen/Cholesky>
 #include <cmath>
@@ -10,7 +10,7 @@
 namespace crvios::optimization {
 
 using common::ImuMeasurement;
-using common::skew;
+using core::skew;
 
 namespace {
 
@@ -86,12 +86,12 @@ void ImuPreintegration::integrate_step(const ImuMeasurement& s0, const ImuMeasur
   const Eigen::Vector3d a1 = s1.accel - bias_.accel;
 
   const Eigen::Matrix3d R0 = delta_.q.toRotationMatrix();
-  const Eigen::Matrix3d dR_step = common::exp_so3(w * h);
+  const Eigen::Matrix3d dR_step = core::exp_so3(w * h);
   const Eigen::Matrix3d R1 = R0 * dR_step;
   const Eigen::Vector3d a = 0.5 * (R0 * a0 + R1 * a1);
 
   // Linearization (header comment) before the mean moves on.
-  const Eigen::Matrix3d Jr_h = common::right_jacobian(w * h) * h;
+  const Eigen::Matrix3d Jr_h = core::right_jacobian(w * h) * h;
   const Eigen::Matrix3d M_theta = -0.5 * (R0 * skew(a0) + R1 * skew(a1) * dR_step.transpose());
   const Eigen::Matrix3d M_bg = 0.5 * R1 * skew(a1) * Jr_h;
   const Eigen::Matrix3d M_ba = -0.5 * (R0 + R1);
@@ -127,7 +127,7 @@ void ImuPreintegration::integrate_step(const ImuMeasurement& s0, const ImuMeasur
 
   delta_.p += delta_.v * h + 0.5 * h * h * a;
   delta_.v += h * a;
-  delta_.q = Eigen::Quaterniond(common::orthonormalize(R1));
+  delta_.q = Eigen::Quaterniond(core::orthonormalize(R1));
   dt_ += h;
 
   // S = L^-1 with covariance = L L^T gives S^T S = covariance^-1; computed
@@ -152,7 +152,7 @@ ImuDelta ImuPreintegration::corrected(const ImuBias& bias) const {
   const Eigen::Vector3d dbg = bias.gyro - bias_.gyro;
   const Eigen::Vector3d dba = bias.accel - bias_.accel;
   ImuDelta out;
-  out.q = (delta_.q * common::exp_quat(d_theta_d_bg() * dbg)).normalized();
+  out.q = (delta_.q * core::exp_quat(d_theta_d_bg() * dbg)).normalized();
   out.v = delta_.v + d_v_d_bg() * dbg + d_v_d_ba() * dba;
   out.p = delta_.p + d_p_d_bg() * dbg + d_p_d_ba() * dba;
   return out;

@@ -1,6 +1,6 @@
 #include "crvios/optimization/pose_manifold.hpp"
 
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
 
 namespace crvios::optimization {
 
@@ -19,20 +19,20 @@ void write_lifted_pose_jacobian(const Eigen::Ref<const Eigen::MatrixXd>& J_tange
 void pose_minus(const double* y, const double* x, double* y_minus_x) {
   Eigen::Map<Eigen::Matrix<double, 6, 1>> out(y_minus_x);
   out.head<3>() = pose_position(y) - pose_position(x);
-  out.tail<3>() = common::log_quat(pose_rotation(x).conjugate() * pose_rotation(y));
+  out.tail<3>() = core::log_quat(pose_rotation(x).conjugate() * pose_rotation(y));
 }
 
 Eigen::Matrix<double, 6, 6> pose_minus_jacobian(const double* x, const double* x0) {
   Eigen::Matrix<double, 6, 6> J = Eigen::Matrix<double, 6, 6>::Identity();
-  const Eigen::Vector3d dtheta = common::log_quat(pose_rotation(x0).conjugate() * pose_rotation(x));
-  J.bottomRightCorner<3, 3>() = common::right_jacobian_inverse(dtheta);
+  const Eigen::Vector3d dtheta = core::log_quat(pose_rotation(x0).conjugate() * pose_rotation(x));
+  J.bottomRightCorner<3, 3>() = core::right_jacobian_inverse(dtheta);
   return J;
 }
 
 bool PoseManifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {
   const Eigen::Map<const Eigen::Vector3d> dp(delta);
   const Eigen::Map<const Eigen::Vector3d> dtheta(delta + 3);
-  set_pose(x_plus_delta, pose_position(x) + dp, pose_rotation(x) * common::exp_quat(dtheta));
+  set_pose(x_plus_delta, pose_position(x) + dp, pose_rotation(x) * core::exp_quat(dtheta));
   return true;
 }
 

@@ -2,7 +2,7 @@
 
 #include "crvios/optimization/pose_manifold.hpp"
 
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
 
 #include <cmath>
 #include <stdexcept>
@@ -10,13 +10,13 @@
 
 namespace crvios::optimization {
 
-using common::skew;
+using core::skew;
 using Matrix23 = Eigen::Matrix<double, 2, 3>;
 using Matrix26 = Eigen::Matrix<double, 2, 6>;
 
 namespace {
 
-void check_arguments(const std::shared_ptr<const common::CameraModel>& camera, double sigma_px, const char* who) {
+void check_arguments(const std::shared_ptr<const core::CameraModel>& camera, double sigma_px, const char* who) {
   if (!camera) throw std::invalid_argument(std::string(who) + ": null camera");
   if (!std::isfinite(sigma_px) || sigma_px <= 0.0) {
     throw std::invalid_argument(std::string(who) + ": sigma_px must be finite and > 0, got " +
@@ -26,7 +26,7 @@ void check_arguments(const std::shared_ptr<const common::CameraModel>& camera, d
 
 /// Whitened pixel residual of p_c and, if wanted, d r / d p_c. False when the
 /// point is not in front of the camera.
-bool pixel_residual(const common::CameraModel& camera, const Eigen::Vector3d& p_c, const Eigen::Vector2d& uv,
+bool pixel_residual(const core::CameraModel& camera, const Eigen::Vector3d& p_c, const Eigen::Vector2d& uv,
                     double inv_sigma, double* residuals, Matrix23* J_r_pc) {
   if (!(p_c.z() >= kMinDepth)) return false;
   Matrix23 J_uv_pc;
@@ -61,7 +61,7 @@ struct TargetView {
 };
 
 /// Residual of p_w in the target camera; false when it is not in front.
-bool view_from_target(const common::CameraModel& camera, const Rigid& T_w_b, const Rigid& T_b_c,
+bool view_from_target(const core::CameraModel& camera, const Rigid& T_w_b, const Rigid& T_b_c,
                       const Eigen::Vector3d& p_w, const Eigen::Vector2d& uv, double inv_sigma, double* residuals,
                       bool want_jacobians, TargetView& view) {
   view.p_b = T_w_b.R.transpose() * (p_w - T_w_b.p);
@@ -81,7 +81,7 @@ Matrix26 target_pose_jacobian(const TargetView& view) {
 
 }  // namespace
 
-InverseDepthFactor::InverseDepthFactor(std::shared_ptr<const common::CameraModel> camera,
+InverseDepthFactor::InverseDepthFactor(std::shared_ptr<const core::CameraModel> camera,
                                        const Eigen::Vector2d& anchor_normalized, const Eigen::Vector2d& target_uv,
                                        double sigma_px)
     : camera_(std::move(camera)), f_a_(anchor_normalized.x(), anchor_normalized.y(), 1.0), uv_(target_uv) {
@@ -126,7 +126,7 @@ bool InverseDepthFactor::Evaluate(double const* const* parameters, double* resid
   return true;
 }
 
-PointFactor::PointFactor(std::shared_ptr<const common::CameraModel> camera, const Eigen::Vector2d& uv,
+PointFactor::PointFactor(std::shared_ptr<const core::CameraModel> camera, const Eigen::Vector2d& uv,
                          double sigma_px)
     : camera_(std::move(camera)), uv_(uv) {
   check_arguments(camera_, sigma_px, "PointFactor");

@@ -33,7 +33,7 @@ struct DeltaError {
 };
 
 DeltaError difference(const ImuDelta& a, const ImuDelta& b) {
-  return {common::log_quat(a.q.conjugate() * b.q).norm(), (a.v - b.v).norm(), (a.p - b.p).norm()};
+  return {core::log_quat(a.q.conjugate() * b.q).norm(), (a.v - b.v).norm(), (a.p - b.p).norm()};
 }
 
 /// The exact preintegrated measurements of the trajectory over [t0, t1].
@@ -176,7 +176,7 @@ TEST_CASE("covariance of the 15-dim error matches a Monte Carlo estimate") {
     // integration at the true (constant) bias.
     Eigen::Matrix<double, 15, 1> e;
     e.segment<3>(ImuPreintegration::kP) = reference.delta().p - est.delta().p;
-    e.segment<3>(ImuPreintegration::kTheta) = common::log_quat(est.delta().q.conjugate() * reference.delta().q);
+    e.segment<3>(ImuPreintegration::kTheta) = core::log_quat(est.delta().q.conjugate() * reference.delta().q);
     e.segment<3>(ImuPreintegration::kV) = reference.delta().v - est.delta().v;
     e.segment<3>(ImuPreintegration::kBg) = b.gyro - b_i.gyro;
     e.segment<3>(ImuPreintegration::kBa) = b.accel - b_i.accel;

@@ -19,7 +19,7 @@ TEST_CASE("pose manifold: Plus and Minus are inverse, the rotation is perturbed 
     REQUIRE(manifold.Plus(x.data(), delta.data(), y.data()));
     CHECK(pose_rotation(y.data()).norm() == doctest::Approx(1.0).epsilon(1e-14));
     // Right perturbation: R_y = R_x Exp(dtheta), position additive in w.
-    const Eigen::Quaterniond expected = pose_rotation(x.data()) * common::exp_quat(delta.tail<3>());
+    const Eigen::Quaterniond expected = pose_rotation(x.data()) * core::exp_quat(delta.tail<3>());
     CHECK(pose_rotation(y.data()).angularDistance(expected) < 1e-12);
     CHECK((pose_position(y.data()) - pose_position(x.data()) - delta.head<3>()).norm() < 1e-12);
     Eigen::Matrix<double, 6, 1> back;

@@ -12,10 +12,10 @@ using namespace crvios::optimization::test;
 
 namespace {
 
-std::vector<std::shared_ptr<const common::CameraModel>> cameras() {
-  return {std::make_shared<common::CameraModel>(752, 480, 458.7, 457.3, 367.2, 248.4, common::DistortionModel::Radtan,
+std::vector<std::shared_ptr<const core::CameraModel>> cameras() {
+  return {std::make_shared<core::CameraModel>(752, 480, 458.7, 457.3, 367.2, 248.4, common::DistortionModel::Radtan,
                                                 std::vector<double>{-0.283, 0.074, 1.9e-4, 1.8e-5}),
-          std::make_shared<common::CameraModel>(640, 480, 380.0, 381.0, 321.0, 239.0,
+          std::make_shared<core::CameraModel>(640, 480, 380.0, 381.0, 321.0, 239.0,
                                                 common::DistortionModel::Equidistant,
                                                 std::vector<double>{-0.012, 0.006, -0.002, 0.0004})};
 }
@@ -48,7 +48,7 @@ Scene random_scene(std::mt19937& rng) {
     s.T_b_c.resize(kPoseSize);
     set_pose(s.T_b_c.data(), random_vector(rng, 0.05),
              Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ())) *
-                 common::exp_quat(random_vector(rng, 0.05)));
+                 core::exp_quat(random_vector(rng, 0.05)));
     s.anchor_normalized = {u(rng), u(rng)};
     const double z = depth(rng);
     s.rho = 1.0 / z;

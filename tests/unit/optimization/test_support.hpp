@@ -2,7 +2,7 @@
 // the pose manifold, and a smooth trajectory with its exact IMU readings.
 #pragma once
 
-#include <crvios/common/geometry/so3.hpp>
+#include <crvios/core/geometry/so3.hpp>
 #include <crvios/common/imu/propagation.hpp>
 #include <crvios/optimization/pose_manifold.hpp>
 
@@ -24,7 +24,7 @@ inline Eigen::Vector3d random_vector(std::mt19937& rng, double scale) {
 
 inline Eigen::Quaterniond random_rotation(std::mt19937& rng) {
   std::uniform_real_distribution<double> angle(0.0, 3.0);
-  return common::exp_quat(random_vector(rng, 1.0).normalized() * angle(rng));
+  return core::exp_quat(random_vector(rng, 1.0).normalized() * angle(rng));
 }
 
 inline std::vector<double> random_pose(std::mt19937& rng, double position_scale) {
@@ -98,7 +98,7 @@ struct SinusoidTrajectory {
   Eigen::Vector3d phi_dot(double t) const {
     return rot_amplitude.cwiseProduct(rot_rate).cwiseProduct(cos_of(rot_rate, rot_phase, t));
   }
-  Eigen::Quaterniond q_w_b(double t) const { return common::exp_quat(phi(t)); }
+  Eigen::Quaterniond q_w_b(double t) const { return core::exp_quat(phi(t)); }
   Eigen::Vector3d p_w_b(double t) const { return pos_amplitude.cwiseProduct(sin_of(pos_rate, pos_phase, t)); }
   Eigen::Vector3d v_w_b(double t) const {
     return pos_amplitude.cwiseProduct(pos_rate).cwiseProduct(cos_of(pos_rate, pos_phase, t));
@@ -109,7 +109,7 @@ struct SinusoidTrajectory {
   common::ImuMeasurement imu(double t) const {
     common::ImuMeasurement m;
     m.t_ns = static_cast<int64_t>(std::llround(t * 1e9));
-    m.gyro = common::right_jacobian(phi(t)) * phi_dot(t);
+    m.gyro = core::right_jacobian(phi(t)) * phi_dot(t);
     m.accel = q_w_b(t).conjugate() * (a_w_b(t) - g_w);
     return m;
   }

@@ -1,4 +1,4 @@
-// Reprojection factors on the shared camera model (crvios::common::CameraModel).
+// Reprojection factors on the shared camera model (crvios::core::CameraModel).
 //
 // Residual: in PIXELS, r = S (project(p_c) - uv), with S = I / sigma_px.
 // Why pixels and not the normalized plane: the camera model's project()
@@ -32,7 +32,7 @@
 // marginalizer) with this cost function.
 #pragma once
 
-#include <crvios/common/camera/camera_model.hpp>
+#include <crvios/core/camera/camera_model.hpp>
 
 #include <ceres/sized_cost_function.h>
 
@@ -50,13 +50,13 @@ class InverseDepthFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> 
   /// undistorted plane (CameraModel::pixel_to_normalized); target_uv: pixel
   /// in the target frame; sigma_px > 0. Throws std::invalid_argument on a
   /// null camera or a non-positive sigma.
-  InverseDepthFactor(std::shared_ptr<const common::CameraModel> camera, const Eigen::Vector2d& anchor_normalized,
+  InverseDepthFactor(std::shared_ptr<const core::CameraModel> camera, const Eigen::Vector2d& anchor_normalized,
                      const Eigen::Vector2d& target_uv, double sigma_px);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
-  std::shared_ptr<const common::CameraModel> camera_;
+  std::shared_ptr<const core::CameraModel> camera_;
   Eigen::Vector3d f_a_;
   Eigen::Vector2d uv_;
   double inv_sigma_;
@@ -64,12 +64,12 @@ class InverseDepthFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> 
 
 class PointFactor final : public ceres::SizedCostFunction<2, 7, 7, 3> {
  public:
-  PointFactor(std::shared_ptr<const common::CameraModel> camera, const Eigen::Vector2d& uv, double sigma_px);
+  PointFactor(std::shared_ptr<const core::CameraModel> camera, const Eigen::Vector2d& uv, double sigma_px);
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
-  std::shared_ptr<const common::CameraModel> camera_;
+  std::shared_ptr<const core::CameraModel> camera_;
   Eigen::Vector2d uv_;
   double inv_sigma_;
 };

@@ -1,5 +1,7 @@
 #include "crvios/host/sim/motion_stats.hpp"
 
+#include <crvios/core/stats/percentile.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -15,11 +17,9 @@ Distribution distribution(std::vector<double> v) {
   double sum = 0;
   for (double x : v) sum += x;
   d.mean = sum / static_cast<double>(v.size());
-  std::sort(v.begin(), v.end());
-  auto at = [&](double q) { return v[static_cast<size_t>(std::lround(q * static_cast<double>(v.size() - 1)))]; };
-  d.median = at(0.5);
-  d.p95 = at(0.95);
-  d.max = v.back();
+  d.median = core::percentile(v, 0.5);
+  d.p95 = core::percentile(v, 0.95);
+  d.max = *std::max_element(v.begin(), v.end());
   return d;
 }
 

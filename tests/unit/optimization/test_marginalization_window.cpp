@@ -43,7 +43,7 @@ struct Window {
   explicit Window(std::mt19937& rng) {
     const SinusoidTrajectory traj;
     const auto camera = std::make_shared<core::CameraModel>(752, 480, 458.0, 457.0, 367.0, 248.0,
-                                                              common::DistortionModel::Radtan,
+                                                              core::DistortionModel::Radtan,
                                                               std::vector<double>{-0.28, 0.07, 2e-4, 2e-5});
     set_pose(T_b_c.data(), Eigen::Vector3d(0.02, -0.06, 0.01),
              Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY())));

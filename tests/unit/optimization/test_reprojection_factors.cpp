@@ -13,10 +13,10 @@ using namespace crvios::optimization::test;
 namespace {
 
 std::vector<std::shared_ptr<const core::CameraModel>> cameras() {
-  return {std::make_shared<core::CameraModel>(752, 480, 458.7, 457.3, 367.2, 248.4, common::DistortionModel::Radtan,
+  return {std::make_shared<core::CameraModel>(752, 480, 458.7, 457.3, 367.2, 248.4, core::DistortionModel::Radtan,
                                                 std::vector<double>{-0.283, 0.074, 1.9e-4, 1.8e-5}),
           std::make_shared<core::CameraModel>(640, 480, 380.0, 381.0, 321.0, 239.0,
-                                                common::DistortionModel::Equidistant,
+                                                core::DistortionModel::Equidistant,
                                                 std::vector<double>{-0.012, 0.006, -0.002, 0.0004})};
 }
 

@@ -59,7 +59,7 @@ std::vector<double> band_powers(const std::vector<double>& x, double rate_hz, co
 ImuBandPowers imu_residual_bands(const std::vector<dataset::ImuSample>& imu, const ImuCalibration& calibration,
                                  const std::string& groundtruth_path, double margin_s, int segment) {
   const sim::GroundTruthInput gt = sim::read_ground_truth_input(groundtruth_path);
-  const sim::Trajectory trajectory = sim::fit_ground_truth(gt);
+  const core::Trajectory trajectory = sim::fit_ground_truth(gt);
   const int64_t origin = gt.t_ns.front();
   const double lo = trajectory.t_begin() + margin_s, hi = trajectory.t_end() - margin_s;
   std::vector<std::vector<double>> residual(6);

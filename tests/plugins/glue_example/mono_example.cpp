@@ -16,6 +16,7 @@ namespace {
 
 using namespace crvios::common;
 using namespace crvios::common::plugin;
+using crvios::core::thread_cpu_ns;
 
 class MonoExample : public EstimatorPlugin {
  public:

@@ -15,11 +15,11 @@
 namespace crvios::sim::test {
 
 /// A body at rest at (p, q) over [0, seconds].
-inline core::Trajectory stationary(const Eigen::Vector3d& p, const Eigen::Quaterniond& q, double seconds) {
+inline crvios::core::Trajectory stationary(const Eigen::Vector3d& p, const Eigen::Quaterniond& q, double seconds) {
   const auto n = static_cast<size_t>(seconds) + 4;
   std::vector<Eigen::Vector3d> cp(n, p);
   std::vector<Eigen::Vector4d> cq(n, Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()));
-  return core::Trajectory(core::UniformBSpline<3>(0.0, 1.0, cp), core::UniformBSpline<4>(0.0, 1.0, cq));
+  return crvios::core::Trajectory(crvios::core::UniformBSpline<3>(0.0, 1.0, cp), crvios::core::UniformBSpline<4>(0.0, 1.0, cq));
 }
 
 struct NavState {

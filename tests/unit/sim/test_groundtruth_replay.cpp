@@ -101,7 +101,7 @@ TEST_CASE("noise-free IMU of the replayed V1_02 motion integrates back to its gr
     return;
   }
   const GroundTruthInput input = read_ground_truth_input(kV102);
-  const core::Trajectory traj = fit_ground_truth(input);
+  const crvios::core::Trajectory traj = fit_ground_truth(input);
   const crvios::Calibration calib = crvios::Calibration::euroc();
   std::vector<int64_t> t;
   const double start = 20.0;  // in the middle of the flight
@@ -109,7 +109,7 @@ TEST_CASE("noise-free IMU of the replayed V1_02 motion integrates back to its gr
   ImuNoiseOptions off;
   off.white_noise = off.bias_random_walk = false;
   const auto imu = simulate_imu(traj, calib.imu, t, 0, off);
-  const core::BodyState s0 = traj.state(start), s1 = traj.state(start + 10);
+  const crvios::core::BodyState s0 = traj.state(start), s1 = traj.state(start + 10);
   test::NavState x;
   x.q = s0.q_w_b;
   x.v = s0.v_w_b;
@@ -129,7 +129,7 @@ TEST_CASE("real EuRoC ground truth starts at rest") {
       continue;
     }
     const GroundTruthInput input = read_ground_truth_input(path);
-    const core::Trajectory traj = fit_ground_truth(input);
+    const crvios::core::Trajectory traj = fit_ground_truth(input);
     const MotionStats s = measure_motion(traj, traj.t_begin(), std::min(traj.t_end(), input.times_s().back()));
     const std::string line = std::string(name) + ": " + to_string(s);
     MESSAGE(line);

@@ -24,7 +24,7 @@ TEST_CASE("noise-free IMU of a medium preset integrates back to the trajectory w
   const crvios::Calibration calib = crvios::Calibration::euroc();
   const Eigen::AlignedBox3d volume(Eigen::Vector3d(-2.5, -2.5, 0.8), Eigen::Vector3d(2.5, 2.5, 2.4));
   MotionStats stats;
-  const core::Trajectory traj = make_preset_trajectory(Preset::Medium, 10.5, 2.0, volume, calib.cameras[0].T_b_c, 3, &stats);
+  const crvios::core::Trajectory traj = make_preset_trajectory(Preset::Medium, 10.5, 2.0, volume, calib.cameras[0].T_b_c, 3, &stats);
   CHECK(stats.speed.mean > 0.5);  // the motion is not trivial
 
   ImuNoiseOptions off;
@@ -35,13 +35,13 @@ TEST_CASE("noise-free IMU of a medium preset integrates back to the trajectory w
   const auto imu = simulate_imu(traj, calib.imu, t_ns, 0, off);
   REQUIRE(imu.size() == 2001);
 
-  const core::BodyState s0 = traj.state(start);
+  const crvios::core::BodyState s0 = traj.state(start);
   test::NavState x;
   x.q = s0.q_w_b;
   x.v = s0.v_w_b;
   x.p = s0.p_w_b;
   const test::NavState end = test::integrate_rk4(x, imu, 0, imu.size(), calib.imu.gravity_magnitude);
-  const core::BodyState s1 = traj.state(start + 10.0);
+  const crvios::core::BodyState s1 = traj.state(start + 10.0);
   const double pos_err = (end.p - s1.p_w_b).norm();
   const double rot_err_deg = end.q.angularDistance(s1.q_w_b) * 180 / M_PI;
   const double travelled = (s1.p_w_b - s0.p_w_b).norm();
@@ -55,7 +55,7 @@ TEST_CASE("noise-free IMU of a medium preset integrates back to the trajectory w
 TEST_CASE("IMU at rest reads gravity as upward specific force and zero rate") {
   crvios::ImuCalibration imu = crvios::Calibration::euroc().imu;
   const Eigen::Quaterniond q(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
-  const core::Trajectory traj = test::stationary(Eigen::Vector3d(1, 2, 1), q, 3);
+  const crvios::core::Trajectory traj = test::stationary(Eigen::Vector3d(1, 2, 1), q, 3);
   Eigen::Vector3d w, f;
   ideal_imu(traj.state(1.3), imu, w, f);
   CHECK(w.norm() < 1e-12);
@@ -70,11 +70,11 @@ TEST_CASE("a lever arm between body and IMU adds centripetal acceleration") {
   std::vector<Eigen::Quaterniond> q;
   const double h = 0.05;
   for (int k = 0; k < 40; ++k) q.emplace_back(Eigen::AngleAxisd(2.0 * h * (k - 1), Eigen::Vector3d::UnitZ()));
-  const core::Trajectory traj(core::UniformBSpline<3>(0, h, cp), core::UniformBSpline<4>(0, h, core::continuous_quaternions(q)));
+  const crvios::core::Trajectory traj(crvios::core::UniformBSpline<3>(0, h, cp), crvios::core::UniformBSpline<4>(0, h, crvios::core::continuous_quaternions(q)));
   crvios::ImuCalibration imu;
   imu.T_b_i.translation() = Eigen::Vector3d(0.5, 0, 0);
   Eigen::Vector3d w, f;
-  const core::BodyState s = traj.state(1.0);
+  const crvios::core::BodyState s = traj.state(1.0);
   CHECK(s.omega_b.z() == doctest::Approx(2.0).epsilon(1e-3));
   ideal_imu(s, imu, w, f);
   CHECK(f.x() == doctest::Approx(-2.0).epsilon(2e-3));

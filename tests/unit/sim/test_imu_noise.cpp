@@ -56,7 +56,7 @@ void fit_allan(const std::vector<double>& x, double dt, double& N, double& K) {
 TEST_CASE("Allan deviation of a stationary simulated IMU matches the EuRoC noise densities") {
   const crvios::ImuCalibration imu = crvios::Calibration::euroc().imu;
   const double seconds = 3000;
-  const core::Trajectory still = test::stationary(Eigen::Vector3d(0, 0, 1), Eigen::Quaterniond::Identity(), seconds + 1);
+  const crvios::core::Trajectory still = test::stationary(Eigen::Vector3d(0, 0, 1), Eigen::Quaterniond::Identity(), seconds + 1);
   std::vector<int64_t> t;
   for (int64_t k = 0; k <= static_cast<int64_t>(seconds * imu.rate_hz); ++k) t.push_back(k * 5'000'000);
   ImuNoiseOptions noise;
@@ -85,7 +85,7 @@ TEST_CASE("Allan deviation of a stationary simulated IMU matches the EuRoC noise
 TEST_CASE("noise switches: off means exact ideal readings plus the constant initial bias") {
   const crvios::ImuCalibration imu = crvios::Calibration::euroc().imu;
   const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
-  const core::Trajectory still = test::stationary(Eigen::Vector3d(0, 0, 1), q, 3);
+  const crvios::core::Trajectory still = test::stationary(Eigen::Vector3d(0, 0, 1), q, 3);
   std::vector<int64_t> t;
   for (int64_t k = 0; k < 200; ++k) t.push_back(k * 5'000'000);
   ImuNoiseOptions off;

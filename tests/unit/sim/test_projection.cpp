@@ -23,7 +23,7 @@ struct Setup {
   crvios::Calibration calib = crvios::Calibration::euroc();
   Eigen::AlignedBox3d room{Eigen::Vector3d(-4, -4, 0), Eigen::Vector3d(4, 4, 4)};
   Scene scene = Scene::uniform(room, {}, 0.3f);
-  core::Trajectory traj;
+  crvios::core::Trajectory traj;
   std::vector<Eigen::Vector3d> markers;
   Eigen::Isometry3d T_w_c0;
 };
@@ -151,7 +151,7 @@ TEST_CASE("the shared camera model of the built-in rig inverts its distortion ov
     const CameraModel model = camera_model(cam);
     CHECK(model.width() == cam.width);
     CHECK(model.fx() == cam.fx);
-    CHECK(model.distortion_model() == crvios::common::DistortionModel::Radtan);
+    CHECK(model.distortion_model() == crvios::core::DistortionModel::Radtan);
     double worst = 0;
     for (double u = -0.5; u <= 751.5; u += 75.2)
       for (double v = -0.5; v <= 479.5; v += 48.0) {

@@ -1,0 +1,3 @@
+# The vins tests drive vins_core directly (initialization, sliding window)
+# and the test support's synthetic trajectories and IMU.
+set_property(TARGET test_${module} PROPERTY LINK_LIBRARIES crvios_doctest_main vins_core crvios_test_support)

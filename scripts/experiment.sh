@@ -11,7 +11,8 @@
 #                   `crvios sim --trajectory <real EuRoC ground truth> [--seed N]`.
 #                   Folders named NAME-sN (the same trajectory, seed N) are
 #                   repeated runs of NAME: the table shows their medians.
-#   CRVIOS=path/to/crvios overrides the executable (default build/bin/crvios).
+#   CRVIOS=path/to/crvios overrides the executable (default build/bin/crvios);
+#   ESTIMATOR=vins runs the vins profiles instead of msckf's.
 #   SKIP_STRESS=1 leaves the stress runs out; SKIP_DONE=1 keeps runs whose
 #   summary.json says complete.
 #
@@ -29,10 +30,11 @@ out="$1"
 shift
 sequences=("$@")
 crvios="${CRVIOS:-$root/build/bin/crvios}"
+est="${ESTIMATOR:-msckf}"  # profiles/<est>-{baseline,crvios}-{i3,rpi4,stress}.json
 mkdir -p "$out"
 
-for p in msckf-baseline-i3 msckf-crvios-i3 msckf-baseline-rpi4 msckf-crvios-rpi4 msckf-baseline-stress \
-         msckf-crvios-stress; do
+for p in ${est}-baseline-i3 ${est}-crvios-i3 ${est}-baseline-rpi4 ${est}-crvios-rpi4 ${est}-baseline-stress \
+         ${est}-crvios-stress; do
   "$crvios" profile check "$root/profiles/$p.json" > /dev/null
 done
 
@@ -46,8 +48,8 @@ run() {  # profile sequence_dir
   "$crvios" run "$root/profiles/$1.json" --dataset "$2" --out "$out/$name" 2>&1 | tail -3
 }
 
-profiles=(msckf-baseline-i3 msckf-crvios-i3 msckf-baseline-rpi4 msckf-crvios-rpi4)
-[ "${SKIP_STRESS:-0}" = 1 ] || profiles+=(msckf-baseline-stress msckf-crvios-stress)
+profiles=(${est}-baseline-i3 ${est}-crvios-i3 ${est}-baseline-rpi4 ${est}-crvios-rpi4)
+[ "${SKIP_STRESS:-0}" = 1 ] || profiles+=(${est}-baseline-stress ${est}-crvios-stress)
 for seq in "${sequences[@]}"; do
   for p in "${profiles[@]}"; do run "$p" "$seq"; done
 done
@@ -57,10 +59,10 @@ table() {  # board
   for seq in "${sequences[@]}"; do
     local s
     s=$(basename "$seq")
-    args+=("${s%-s[0-9]*}=$out/msckf-baseline-$1-$s,$out/msckf-crvios-$1-$s")
+    args+=("${s%-s[0-9]*}=$out/${est}-baseline-$1-$s,$out/${est}-crvios-$1-$s")
   done
   echo
-  echo "## $1 (msckf baseline vs CRVIOS)"
+  echo "## $1 (${est} baseline vs CRVIOS)"
   /usr/bin/python3 "$root/scripts/crvios_table.py" --markdown "${args[@]}" ${2:-}
 }
 table i3
@@ -69,13 +71,13 @@ if [ "${SKIP_STRESS:-0}" != 1 ]; then
   table stress --stress
   for seq in "${sequences[@]}"; do
     s=$(basename "$seq")
-    /usr/bin/python3 "$root/scripts/plot_adaptation.py" "$out/msckf-crvios-stress-$s" \
-      --baseline "$out/msckf-baseline-stress-$s" --out "$out/adaptation-stress-$s.png" \
-      --title "msckf + CRVIOS, emulated i3-4010U, periodic stress, $s"
+    /usr/bin/python3 "$root/scripts/plot_adaptation.py" "$out/${est}-crvios-stress-$s" \
+      --baseline "$out/${est}-baseline-stress-$s" --out "$out/adaptation-stress-$s.png" \
+      --title "${est} + CRVIOS, emulated i3-4010U, periodic stress, $s"
   done
 fi
 for seq in "${sequences[@]}"; do
   s=$(basename "$seq")
-  /usr/bin/python3 "$root/scripts/plot_adaptation.py" "$out/msckf-crvios-i3-$s" --out "$out/adaptation-i3-$s.png" \
-    --title "msckf + CRVIOS, emulated i3-4010U, $s"
+  /usr/bin/python3 "$root/scripts/plot_adaptation.py" "$out/${est}-crvios-i3-$s" --out "$out/adaptation-i3-$s.png" \
+    --title "${est} + CRVIOS, emulated i3-4010U, $s"
 done

@@ -106,6 +106,8 @@ class ImuPreintegration {
   common::ImuKinematics predict(const common::ImuKinematics& state_i, const ImuBias& bias,
                                 const Eigen::Vector3d& g_w) const;
 
+  /// The integrated samples, oldest first (the first at time i, the last at j).
+  const std::vector<common::ImuMeasurement>& samples() const { return samples_; }
   int64_t start_ns() const { return samples_.empty() ? 0 : samples_.front().t_ns; }
   int64_t end_ns() const { return samples_.empty() ? 0 : samples_.back().t_ns; }
   /// dt = t_j - t_i in seconds.

@@ -1,0 +1,156 @@
+#include "window_problem.hpp"
+
+#include <crvios/optimization/imu_factor.hpp>
+#include <crvios/optimization/reprojection_factors.hpp>
+#include <crvios/optimization/solver_options.hpp>
+
+#include <ceres/problem.h>
+#include <ceres/solver.h>
+
+#include <algorithm>
+
+namespace crvios::vins::backend {
+
+bool Prior::touches(const double* block) const {
+  return cost && std::find(blocks.begin(), blocks.end(), block) != blocks.end();
+}
+
+WindowProblem::WindowProblem(const ProblemSettings& settings, std::shared_ptr<const core::CameraModel> camera,
+                             std::array<double, 7>& T_i_c_block)
+    : settings_(settings),
+      camera_(std::move(camera)),
+      T_i_c_block_(T_i_c_block),
+      loss_(std::make_unique<ceres::CauchyLoss>(settings.cauchy_scale)) {}
+
+void WindowProblem::build(std::vector<Slot>& slots, int count, FeatureTracks& tracks) {
+  residuals_.clear();
+  depth_blocks_.clear();
+  for (int k = 1; k < count; ++k) {
+    Slot& a = slots[static_cast<size_t>(k - 1)];
+    Slot& b = slots[static_cast<size_t>(k)];
+    // Two steps at least: the covariance of one step is singular.
+    if (!b.imu || b.imu->step_count() < 2) continue;
+    Residual r;
+    r.cost = std::make_unique<optimization::ImuFactor>(b.imu, settings_.g_w);
+    r.blocks = {a.pose.data(), a.speed_bias.data(), b.pose.data(), b.speed_bias.data()};
+    residuals_.push_back(std::move(r));
+  }
+  const int newest = count - 1;
+  for (auto& [id, track] : tracks.tracks()) {
+    if (track.inverse_depth <= 0.0 || track.observations.size() < 2) continue;
+    if (track.anchor > newest - 2 || track.inverse_depth < 1.0 / settings_.max_depth) continue;
+    depth_blocks_.push_back(&track.inverse_depth);
+    double* anchor_pose = slots[static_cast<size_t>(track.anchor)].pose.data();
+    for (size_t k = 1; k < track.observations.size(); ++k) {
+      Residual r;
+      r.cost = std::make_unique<optimization::InverseDepthFactor>(camera_, track.observations[0].n,
+                                                                    track.observations[k].uv, settings_.sigma_px);
+      r.robust = true;
+      r.blocks = {anchor_pose, slots[static_cast<size_t>(track.anchor) + k].pose.data(), T_i_c_block_.data(),
+                  &track.inverse_depth};
+      residuals_.push_back(std::move(r));
+    }
+  }
+}
+
+SolveResult WindowProblem::solve(std::vector<Slot>& slots, int count, Prior* prior) {
+  ceres::Problem::Options problem_options;
+  // Every cost function, loss and manifold outlives the problem (the same
+  // factors feed the marginalization afterwards).
+  problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  for (int k = 0; k < count; ++k) {
+    Slot& s = slots[static_cast<size_t>(k)];
+    problem.AddParameterBlock(s.pose.data(), optimization::kPoseSize, &pose_manifold_);
+    problem.AddParameterBlock(s.speed_bias.data(), optimization::kSpeedBiasSize);
+  }
+  problem.AddParameterBlock(T_i_c_block_.data(), optimization::kPoseSize, &pose_manifold_);
+  problem.SetParameterBlockConstant(T_i_c_block_.data());
+  for (double* rho : depth_blocks_) problem.AddParameterBlock(rho, 1);
+  for (Residual& r : residuals_) problem.AddResidualBlock(r.cost.get(), r.robust ? loss_.get() : nullptr, r.blocks);
+  if (prior && prior->cost) {
+    problem.AddResidualBlock(prior->cost.get(), nullptr, prior->blocks);
+  } else {
+    problem.SetParameterBlockConstant(slots[0].pose.data());
+  }
+
+  optimization::SolverSettings settings;
+  settings.max_iterations = settings_.max_iterations;
+  settings.max_time_seconds = settings_.max_solver_time_s;
+  const ceres::Solver::Options options = optimization::make_solver_options(settings);
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+
+  SolveResult out;
+  out.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
+  out.features_used = static_cast<int>(depth_blocks_.size());
+  out.usable = summary.IsSolutionUsable();
+  return out;
+}
+
+Prior WindowProblem::marginalize_oldest(std::vector<Slot>& slots, Prior* prior) const {
+  optimization::Marginalizer m;
+  for (Slot& s : slots) m.set_pose_block(s.pose.data());
+  m.set_pose_block(T_i_c_block_.data());
+  double* pose0 = slots[0].pose.data();
+  double* speed_bias0 = slots[0].speed_bias.data();
+  m.marginalize_block(pose0);
+  m.marginalize_block(speed_bias0);
+  int added = 0;
+  if (prior && prior->cost) {
+    if (prior->touches(pose0) || prior->touches(speed_bias0)) {
+      added += m.add_residual(*prior->cost, nullptr, prior->blocks) ? 1 : 0;
+    }
+  }
+  for (const Residual& r : residuals_) {
+    const bool on_oldest = std::find(r.blocks.begin(), r.blocks.end(), pose0) != r.blocks.end() ||
+                           std::find(r.blocks.begin(), r.blocks.end(), speed_bias0) != r.blocks.end();
+    if (!on_oldest) continue;
+    // Reprojection factors touch slot 0 only through their anchor: the
+    // inverse depth goes with it.
+    if (r.robust) m.marginalize_block(r.blocks[3]);
+    added += m.add_residual(*r.cost, r.robust ? loss_.get() : nullptr, r.blocks) ? 1 : 0;
+  }
+  Prior out;
+  if (added == 0) return out;
+  out.cost = m.marginalize();
+  if (out.cost) out.blocks = out.cost->parameter_blocks();
+  return out;
+}
+
+Prior WindowProblem::marginalize_second_newest(std::vector<Slot>& slots, int dropped, Prior prior) const {
+  double* pose = slots[static_cast<size_t>(dropped)].pose.data();
+  double* speed_bias = slots[static_cast<size_t>(dropped)].speed_bias.data();
+  if (!prior.cost || !(prior.touches(pose) || prior.touches(speed_bias))) return prior;
+  optimization::Marginalizer m;
+  for (Slot& s : slots) m.set_pose_block(s.pose.data());
+  m.set_pose_block(T_i_c_block_.data());
+  if (prior.touches(pose)) m.marginalize_block(pose);
+  if (prior.touches(speed_bias)) m.marginalize_block(speed_bias);
+  Prior out;
+  if (!m.add_residual(*prior.cost, nullptr, prior.blocks)) return out;
+  out.cost = m.marginalize();
+  if (out.cost) out.blocks = out.cost->parameter_blocks();
+  return out;
+}
+
+void shift_prior_blocks(Prior& prior, std::vector<Slot>& slots, int first_moved, int old_count) {
+  for (double*& block : prior.blocks) {
+    for (int j = first_moved + 1; j < old_count; ++j) {
+      Slot& from = slots[static_cast<size_t>(j)];
+      Slot& to = slots[static_cast<size_t>(j - 1)];
+      if (block == from.pose.data()) {
+        block = to.pose.data();
+        break;
+      }
+      if (block == from.speed_bias.data()) {
+        block = to.speed_bias.data();
+        break;
+      }
+    }
+  }
+}
+
+}  // namespace crvios::vins::backend

@@ -1,0 +1,181 @@
+// The vins estimator plugin: the shared front-end in mono mode (cam0 only,
+// VINS-Mono's feature budget and minimum separation) feeding the sliding
+// window (backend/sliding_window.hpp), behind the crvios C ABI through the
+// shared estimator glue.
+#include <crvios/common/frontend/tracker_stages.hpp>
+#include <crvios/common/plugin/estimator_plugin.hpp>
+#include <crvios/core/time/cpu_clock.hpp>
+#include <crvios/params.h>
+#include <crvios/vins/backend/sliding_window.hpp>
+
+#include <cstdio>
+#include <memory>
+
+namespace {
+
+using crvios::common::plugin::Cameras;
+using crvios::common::plugin::FrameImages;
+using crvios::common::plugin::StateEstimate;
+using crvios::vins::SlidingWindow;
+
+/// vins's stages of crvios.stage_times/1: the front-end's, then the
+/// back-end's parts of a frame (WindowReport).
+class VinsStages {
+ public:
+  explicit VinsStages(crvios::sdk::StageTable& table)
+      : frontend_(table),
+        first_(table.declare({"backend.preintegration", "IMU preintegration to the frame, state prediction"})) {
+    table.declare({"backend.triangulation", "repropagation at moved biases, triangulation of new tracks"});
+    table.declare({"backend.solve", "the window's optimization and outlier removal"});
+    table.declare({"backend.marginalization", "the prior after a slot leaves the window"});
+    table.declare({"backend.initialization", "structure from motion and visual-inertial alignment attempts"});
+  }
+  void add(const crvios::common::TrackerStats& tracker, const crvios::vins::WindowReport& r,
+           crvios::sdk::StageTable& table) const {
+    frontend_.add(tracker, table);
+    table.add(first_, r.preintegration_ns);
+    table.add(first_ + 1, r.triangulation_ns);
+    table.add(first_ + 2, r.solve_ns);
+    table.add(first_ + 3, r.marginalization_ns);
+    table.add(first_ + 4, r.init_ns);
+  }
+
+ private:
+  crvios::common::TrackerStages frontend_;
+  size_t first_;
+};
+
+class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
+ public:
+  explicit VinsPlugin(const crvios_estimator_config& config)
+      : EstimatorPlugin(config, {"vins", Cameras::Mono, {}}) {
+    // VINS-Mono's front-end: at most 150 features (online, the paper's Phi).
+    frontend_ = declare_frontend({{20, 500, 150, true},
+                                  {1, 16, 4, false},
+                                  {1, 16, 5, false},
+                                  {0.25, 1.0, 1.0, false},
+                                  {5, 80, 15, false}});
+    p_window_ = declare_canonical(CRVIOS_PARAM_BACKEND_WINDOW_SIZE, {4, 30, 10, false, "keyframes in the window (W)"});
+    p_max_iterations_ = declare_canonical(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS,
+                                          {1, 50, 8, false, "solver iterations per frame (Lambda)"});
+    p_min_distance_ = declare_param({"vins.min_feature_distance_px", "least distance between features", "px", 5, 80, 30,
+                                     true, false});
+    p_sigma_ = declare_param({"vins.feature_noise_px", "reprojection noise std", "px", 0.3, 10.0, 1.5, false, false});
+    p_parallax_ = declare_param({"vins.keyframe_parallax_px", "average parallax that makes a keyframe",
+                                 "px", 1.0, 100.0, 10.0, false, false});
+    p_solver_time_ = declare_param({"vins.solver_time_ms", "time cap of one solve", "ms", 5.0, 1000.0, 40.0, false, false});
+    p_imu_noise_scale_ = declare_param({"vins.imu_noise_scale", "factor on the calibrated IMU white-noise densities",
+                                        "", 0.5, 100.0, 20.0, false, false});
+    p_imu_walk_scale_ = declare_param({"vins.imu_walk_scale", "factor on the calibrated bias random walks", "", 0.1,
+                                       100.0, 1.0, false, false});
+  }
+
+  int32_t on_start() override {
+    crvios::common::TrackerParams base;
+    base.min_feature_distance = static_cast<int>(param(p_min_distance_));
+    const int32_t status = make_tracker(tracker_params(frontend_, base), tracker_);
+    if (status != CRVIOS_OK) return status;
+
+    const crvios_imu_calibration& imu = calibration().imu;
+    crvios::vins::WindowOptions opt;
+    opt.window_size = static_cast<int>(param(p_window_));
+    opt.max_iterations = static_cast<int>(param(p_max_iterations_));
+    opt.max_solver_time_s = param(p_solver_time_) * 1e-3;
+    const double focal = rig().cam0.focal();
+    opt.keyframe_parallax = param(p_parallax_) / focal;
+    opt.sigma_px = param(p_sigma_);
+    opt.outlier_px = 6.0 * opt.sigma_px;  // a 6-sigma residual is not noise
+    opt.gravity = imu.gravity_magnitude;
+    const double white = param(p_imu_noise_scale_), walk = param(p_imu_walk_scale_);
+    opt.imu_noise.gyro_noise_density = white * imu.gyro_noise_density;
+    opt.imu_noise.accel_noise_density = white * imu.accel_noise_density;
+    opt.imu_noise.gyro_random_walk = walk * imu.gyro_random_walk;
+    opt.imu_noise.accel_random_walk = walk * imu.accel_random_walk;
+    opt.init.gravity = imu.gravity_magnitude;
+    // VINS-Mono's thresholds are in pixels at its virtual focal length 460;
+    // here they are in pixels of this camera.
+    opt.init.min_parallax = 30.0 / focal;
+    opt.init.essential_threshold = 0.3 / focal;
+    try {
+      window_ = std::make_unique<SlidingWindow>(opt, std::make_shared<crvios::core::CameraModel>(rig().cam0),
+                                                rig().T_i_c0);
+    } catch (const std::invalid_argument& e) {
+      return fail(e.what(), CRVIOS_ERR_BAD_CONFIG);
+    }
+    return CRVIOS_OK;
+  }
+
+  void on_param_changed(size_t index) override {
+    if (!window_) return;  // before start: read in on_start
+    apply_frontend_change(frontend_, index, param(index), *tracker_);
+  }
+
+  int32_t on_imu(const crvios_imu_sample& s) override {
+    window_->add_imu(crvios::common::plugin::imu_from_abi(s));
+    return CRVIOS_OK;
+  }
+
+  int32_t process(const FrameImages& images, crvios_frame_stats& stats) override {
+    const int64_t fe0 = crvios::core::thread_cpu_ns();
+    const Eigen::Matrix3d R_pred = prev_frame_ns_ >= 0 ? window_->predict_camera_rotation(prev_frame_ns_, images.t_ns)
+                                                       : Eigen::Matrix3d::Identity();
+    const std::vector<crvios::common::FeatureObservation>& obs =
+        tracker_->process(images.t_ns, images.cam0, images.cam1, R_pred);
+    features_.clear();
+    for (const auto& o : obs) features_.emplace(o.id, crvios::vins::FeaturePoint{o.n0, o.uv0});
+    const int64_t fe1 = crvios::core::thread_cpu_ns();
+    const crvios::vins::WindowReport report = window_->process_frame(images.t_ns, features_);
+    const int64_t be1 = crvios::core::thread_cpu_ns();
+    prev_frame_ns_ = images.t_ns;
+    last_t_ns_ = images.t_ns;
+    lost_this_frame_ = report.reset;
+    if (report.reset) {
+      std::fprintf(stderr, "vins: t=%lld: reset (%s)\n", static_cast<long long>(images.t_ns),
+                   report.reset_reason.c_str());
+    }
+    if (report.init_succeeded) {
+      std::fprintf(stderr, "vins: t=%lld: initialized\n", static_cast<long long>(images.t_ns));
+    }
+
+    crvios::common::plugin::add_tracker_stats(tracker_->stats(), false, stats);
+    stage_index_.add(tracker_->stats(), report, stages());
+    stats.features_used = report.features_used;
+    stats.window_states = report.window_states;
+    stats.iterations = report.iterations;
+    stats.frontend_ns = fe1 - fe0;
+    stats.backend_ns = be1 - fe1;
+    return CRVIOS_OK;
+  }
+
+  uint32_t tracking_status() const override {
+    if (lost_this_frame_) return CRVIOS_TRACKING_LOST;
+    return window_ && window_->initialized() ? CRVIOS_TRACKING_OK : CRVIOS_TRACKING_INITIALIZING;
+  }
+
+  std::optional<StateEstimate> estimate() const override {
+    if (!window_ || !window_->initialized() || last_t_ns_ < 0) return std::nullopt;
+    StateEstimate e{window_->newest_state(), std::nullopt};
+    e.state.t_ns = last_t_ns_;
+    return e;
+  }
+
+ private:
+  crvios::common::plugin::FrontendParams frontend_{};
+  std::unique_ptr<crvios::common::StereoTracker> tracker_;
+  std::unique_ptr<SlidingWindow> window_;
+  crvios::vins::FrameFeatures features_;
+  int64_t prev_frame_ns_ = -1, last_t_ns_ = -1;
+  bool lost_this_frame_ = false;
+  size_t p_window_, p_max_iterations_, p_min_distance_, p_sigma_, p_parallax_, p_solver_time_, p_imu_noise_scale_,
+      p_imu_walk_scale_;
+  VinsStages stage_index_{stages()};
+};
+
+}  // namespace
+
+CRVIOS_LIBRARY(crvios::sdk::estimator_entry<VinsPlugin>(
+    {"vins", "Monocular sliding-window VIO", "0.1.0", "crvios",
+     "Monocular sliding-window visual-inertial optimization after VINS-Mono (Qin, Li, Shen 2018): FAST+KLT mono "
+     "front-end with gyro-aided two-point RANSAC, SfM and visual-inertial alignment from an unknown state, Ceres "
+     "window of W keyframes with IMU preintegration factors and inverse-depth reprojection factors, two-way "
+     "marginalization into a Schur-complement prior, failure detection and reset."}))

@@ -63,6 +63,17 @@ struct InitOptions {
   double min_accel_excitation = 0.25;
   /// Bundle-adjustment iterations.
   int ba_max_iterations = 50;
+  /// Fewest triangulated points a frame must see for its PnP (VINS-Mono's
+  /// hard limit of 10).
+  int min_pnp_points = 10;
+  /// Tracks whose rays (rotated into one frame) span less than this angle,
+  /// radians, are not triangulated by the SfM: their depth would be mostly
+  /// noise (0.5 deg: 0.5 px of noise at f = 460 is 0.06 deg, a 12 % depth
+  /// error).
+  double min_triangulation_angle = 0.5 * 3.14159265358979323846 / 180.0;
+  /// Refused when the RMS of the 2D reprojection errors after the SfM
+  /// bundle adjustment exceeds this (normalized units; 2 px at f = 460).
+  double max_sfm_reprojection_rms = 2.0 / 460.0;
 };
 
 struct InitResult {
@@ -76,6 +87,9 @@ struct InitResult {
   double scale = 0.0;                      ///< metric scale applied to the SfM solution
   std::size_t reference_frame = 0;         ///< index of the SfM reference frame l
   Eigen::Vector3d gravity_c0 = Eigen::Vector3d::Zero();  ///< refined gravity in frame l's camera frame
+  /// RMS of the 2D reprojection errors after the SfM bundle adjustment,
+  /// normalized units.
+  double sfm_reprojection_rms = 0.0;
 };
 
 /// Tries to initialize over `frames` (oldest first, at least 3). On failure

@@ -83,7 +83,7 @@ Verdict check_estimator_produces_state(const PluginRef& ref, const Options& opti
   Findings ignored;  // estimator.replay reports stream problems
   feed_estimator(e, s, 0, s.items().size(), ignored, rs);
   if (rs.states == 0)
-    return {Outcome::Warn, "no state after " + std::to_string(kReplaySeconds) + " s (1 s at rest, then a slow yaw)",
+    return {Outcome::Warn, "no state after " + std::to_string(kReplaySeconds) + " s (1 s at rest, then yaw and horizontal sways)",
             nullptr};
   return {Outcome::Pass, std::to_string(rs.states) + " of " + std::to_string(rs.frames) + " frames gave a state",
           nullptr};

@@ -1,5 +1,8 @@
 #include "synthetic.hpp"
 
+#include <crvios/core/camera/camera_model.hpp>
+
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -12,6 +15,11 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kRestS = 1.0;
 constexpr double kRampS = 0.5;
 constexpr double kRateMax = 0.3;  // rad/s
+// Horizontal sways of the IMU after the rest: x = A (1 - cos(w tau)).
+constexpr double kSwayX = 0.25, kOmegaX = kPi;             // m, rad/s: 0.5 m, 2.5 m/s^2 peak
+constexpr double kSwayY = 0.15, kOmegaY = 2.0 * kPi * 0.35;  // 0.3 m, 0.7 m/s^2 peak
+constexpr double kCeilingM = 2.5;  // height of the textured ceiling above the IMU at rest
+constexpr double kCellM = 0.06;    // texture block on the ceiling (~11 px at 2.5 m)
 
 double yaw_rate(double t) {
   const double tau = t - kRestS;
@@ -27,6 +35,16 @@ double yaw(double t) {
   double angle = 0.5 * kRateMax * (ramp - kRampS / kPi * std::sin(kPi * ramp / kRampS));
   if (tau > kRampS) angle += kRateMax * (tau - kRampS);
   return angle;
+}
+
+double sway(double amplitude, double omega, double t) {
+  const double tau = t - kRestS;
+  return tau <= 0 ? 0.0 : amplitude * (1.0 - std::cos(omega * tau));
+}
+
+double sway_accel(double amplitude, double omega, double t) {
+  const double tau = t - kRestS;
+  return tau <= 0 ? 0.0 : amplitude * omega * omega * std::cos(omega * tau);
 }
 
 uint32_t hash3(int32_t x, int32_t y, uint64_t seed) {
@@ -61,12 +79,15 @@ SyntheticStream::SyntheticStream(const crvios_calibration& calibration, double d
     crvios_imu_sample s{};
     s.struct_size = sizeof s;
     s.t_ns = t0_ns_ + static_cast<int64_t>(std::llround(t * 1e9));
-    // Pure rotation about the gravity axis: the specific force stays +g z.
+    // Rotation about the gravity axis and horizontal acceleration: the
+    // specific force is R_w_i^T (a_w + g z) with R_w_i = Rz(yaw).
+    const double ax = sway_accel(kSwayX, kOmegaX, t), ay = sway_accel(kSwayY, kOmegaY, t);
+    const double c = std::cos(yaw(t)), sn = std::sin(yaw(t));
     s.gyro_i[0] = sigma_g * normal(rng);
     s.gyro_i[1] = sigma_g * normal(rng);
     s.gyro_i[2] = yaw_rate(t) + sigma_g * normal(rng);
-    s.accel_i[0] = sigma_a * normal(rng);
-    s.accel_i[1] = sigma_a * normal(rng);
+    s.accel_i[0] = c * ax + sn * ay + sigma_a * normal(rng);
+    s.accel_i[1] = -sn * ax + c * ay + sigma_a * normal(rng);
     s.accel_i[2] = g + sigma_a * normal(rng);
     imu_.push_back(s);
   }
@@ -75,6 +96,7 @@ SyntheticStream::SyntheticStream(const crvios_calibration& calibration, double d
   for (double t = 0.5 / cam_rate; t <= duration_s; t += 1.0 / cam_rate) {
     frame_times_.push_back(t0_ns_ + static_cast<int64_t>(std::llround(t * 1e9)));
     frame_yaw_.push_back(yaw(t));
+    frame_xy_.push_back({sway(kSwayX, kOmegaX, t), sway(kSwayY, kOmegaY, t)});
   }
   size_t i = 0, f = 0;
   while (i < imu_.size() || f < frame_times_.size()) {
@@ -85,47 +107,58 @@ SyntheticStream::SyntheticStream(const crvios_calibration& calibration, double d
   }
   const uint32_t cams = std::min<uint32_t>(calibration.camera_count, CRVIOS_MAX_CAMERAS);
   pixels_.resize(cams);
+  rays_.resize(cams);
   images_.resize(cams);
 }
 
-void SyntheticStream::render(double angle, uint32_t camera, std::vector<uint8_t>& out) const {
+void SyntheticStream::render(size_t index, uint32_t camera, std::vector<uint8_t>& out) {
   const crvios_camera_calibration& cam = calibration_.cameras[camera];
   const uint32_t w = cam.width, h = cam.height;
-  out.assign(static_cast<size_t>(w) * h, 0);
-  const double cx = cam.intrinsics[2], cy = cam.intrinsics[3];
-  const double c = std::cos(angle), s = std::sin(angle);
-  constexpr double kBlock = 11.0;  // texture cell, pixels
-  for (uint32_t v = 0; v < h; ++v) {
-    for (uint32_t u = 0; u < w; ++u) {
-      const double du = u - cx, dv = v - cy;
-      const double x = c * du + s * dv, y = -s * du + c * dv;
-      const auto bx = static_cast<int32_t>(std::floor(x / kBlock));
-      const auto by = static_cast<int32_t>(std::floor(y / kBlock));
-      const uint32_t hv = hash3(bx, by, seed_);
-      // Blocks of random grey with a finer checker inside every other one:
-      // corners at two scales.
-      int value = 30 + static_cast<int>(hv % 196);
-      if ((hv >> 8) & 1) {
-        const auto fx = static_cast<int32_t>(std::floor(x / (kBlock / 3)));
-        const auto fy = static_cast<int32_t>(std::floor(y / (kBlock / 3)));
-        if (((fx + fy) & 1) != 0) value = 255 - value;
+  std::vector<float>& rays = rays_[camera];
+  if (rays.empty()) {
+    // Through the calibrated model (distortion included), so that the
+    // estimator's own undistortion sees a consistent geometry.
+    const core::CameraModel model = core::CameraModel::from_abi(cam);
+    rays.resize(static_cast<size_t>(w) * h * 2);
+    for (uint32_t v = 0; v < h; ++v)
+      for (uint32_t u = 0; u < w; ++u) {
+        const Eigen::Vector2d n = model.pixel_to_normalized(Eigen::Vector2d(u, v));
+        rays[(static_cast<size_t>(v) * w + u) * 2] = static_cast<float>(n.x());
+        rays[(static_cast<size_t>(v) * w + u) * 2 + 1] = static_cast<float>(n.y());
       }
-      out[static_cast<size_t>(v) * w + u] = static_cast<uint8_t>(value);
+  }
+  Eigen::Matrix4d T_i_c_m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) T_i_c_m(r, c) = cam.T_i_c[4 * r + c];
+  const Eigen::Matrix3d R_w_i = Eigen::AngleAxisd(frame_yaw_[index], Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d p_w_i(frame_xy_[index][0], frame_xy_[index][1], 0.0);
+  const Eigen::Matrix3d R_w_c = R_w_i * T_i_c_m.block<3, 3>(0, 0);
+  const Eigen::Vector3d p_w_c = R_w_i * T_i_c_m.block<3, 1>(0, 3) + p_w_i;
+  out.assign(static_cast<size_t>(w) * h, 0);
+  for (size_t k = 0; k < static_cast<size_t>(w) * h; ++k) {
+    const Eigen::Vector3d d_w = R_w_c * Eigen::Vector3d(rays[2 * k], rays[2 * k + 1], 1.0);
+    if (d_w.z() <= 1e-6) continue;  // looks below the horizon: black
+    const double s = (kCeilingM - p_w_c.z()) / d_w.z();
+    const double x = (p_w_c.x() + s * d_w.x()) / kCellM, y = (p_w_c.y() + s * d_w.y()) / kCellM;
+    const auto bx = static_cast<int32_t>(std::floor(x));
+    const auto by = static_cast<int32_t>(std::floor(y));
+    const uint32_t hv = hash3(bx, by, seed_);
+    // Blocks of random grey with a finer checker inside every other one:
+    // corners at two scales.
+    int value = 30 + static_cast<int>(hv % 196);
+    if ((hv >> 8) & 1) {
+      const auto fx = static_cast<int32_t>(std::floor(x * 3.0));
+      const auto fy = static_cast<int32_t>(std::floor(y * 3.0));
+      if (((fx + fy) & 1) != 0) value = 255 - value;
     }
+    out[k] = static_cast<uint8_t>(value);
   }
 }
 
 const crvios_frame& SyntheticStream::frame(size_t index) {
   const uint32_t cams = static_cast<uint32_t>(images_.size());
   for (uint32_t k = 0; k < cams; ++k) {
-    // A far scene looks the same from both cameras of the rig; render once
-    // when the geometry allows.
-    const crvios_camera_calibration& ck = calibration_.cameras[k];
-    const crvios_camera_calibration& c0 = calibration_.cameras[0];
-    if (k > 0 && ck.width == c0.width && ck.height == c0.height)
-      pixels_[k] = pixels_[0];
-    else
-      render(frame_yaw_[index], k, pixels_[k]);
+    render(index, k, pixels_[k]);
     crvios_image& im = images_[k];
     im = crvios_image{};
     im.struct_size = sizeof im;

@@ -1,16 +1,20 @@
 // A short synthetic stereo-inertial stream for the conformance suite,
 // generated in memory: the rig at rest for 1 s, then a smooth yaw rotation
-// about the gravity axis (up to 0.3 rad/s, no translation). IMU at 200 Hz with
-// the calibration's white noise (seeded); gravity along +z of the IMU at
-// rest. Images at 20 Hz: a deterministic blocky texture rotated about the
-// principal point by the yaw angle, which is what a camera looking along the
-// rotation axis at a far plane sees (the EuRoC cameras look roughly along the
-// IMU z axis; distortion ignored). It exercises estimators; it is not meant
-// to score them.
+// about the gravity axis (up to 0.3 rad/s) together with a horizontal
+// translation (0.5 m and 0.3 m sways, up to 2.5 m/s^2), so that a
+// monocular estimator sees parallax and metric acceleration and can
+// initialize, as a stereo one can at rest. IMU at 200 Hz with the
+// calibration's white noise (seeded); gravity along +z of the IMU at rest.
+// Images at 20 Hz, one per calibrated camera: the cameras (which look
+// roughly along the IMU z axis, as EuRoC's) see a ceiling 2.5 m above the
+// IMU with a deterministic blocky texture, rendered through each camera's
+// calibrated model and extrinsic, so image motion, stereo disparity and
+// IMU agree. It exercises estimators; it is not meant to score them.
 #pragma once
 
 #include <crvios/crvios.h>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -38,7 +42,8 @@ class SyntheticStream {
   const crvios_frame& frame(size_t index);
 
  private:
-  void render(double yaw, uint32_t camera, std::vector<uint8_t>& out) const;
+  /// Renders camera `camera` at the IMU pose of frame `index`.
+  void render(size_t index, uint32_t camera, std::vector<uint8_t>& out);
 
   crvios_calibration calibration_;
   uint64_t seed_;
@@ -46,6 +51,10 @@ class SyntheticStream {
   std::vector<crvios_imu_sample> imu_;
   std::vector<int64_t> frame_times_;
   std::vector<double> frame_yaw_;
+  std::vector<std::array<double, 2>> frame_xy_;  ///< IMU position in the horizontal plane, m
+  /// Per camera: the normalized undistorted ray (x, y) of every pixel,
+  /// computed on first use.
+  std::vector<std::vector<float>> rays_;
   std::vector<Item> items_;
   std::vector<std::vector<uint8_t>> pixels_;
   std::vector<crvios_image> images_;

@@ -155,23 +155,54 @@ std::unique_ptr<MarginalizationPrior> Marginalizer::marginalize() const {
     const bool touches = std::any_of(lin.blocks.begin(), lin.blocks.end(), [&](double* b) { return marginalized(b); });
     if (!touches) throw std::logic_error("Marginalizer::marginalize: a residual touches no marginalized block");
   }
-  // Layout: marginalized blocks first, then the kept ones, in first-seen order.
-  std::unordered_map<double*, int> offset;
-  int m = 0;
-  for (double* b : block_order_) {
-    if (!marginalized(b)) continue;
-    offset[b] = m;
-    m += blocks_.at(b).pose ? kPoseTangentSize : blocks_.at(b).size;
+  // Two stages, one result: the marginalized blocks that share no residual
+  // with one another (the landmarks anchored in a leaving frame, its
+  // speed-and-bias block) have a block-diagonal Hessian and are eliminated
+  // first, block by block; the rest (the leaving pose) then by one
+  // pseudo-inverse. The Schur complement is the same as eliminating all at
+  // once (exactly, where the blocks are invertible), at a fraction of the
+  // cost: the eigen-decomposition is of a few dimensions instead of
+  // tens or hundreds.
+  std::unordered_map<double*, std::vector<std::size_t>> residuals_of;
+  for (std::size_t k = 0; k < residuals_.size(); ++k)
+    for (double* b : residuals_[k].blocks) residuals_of[b].push_back(k);
+  auto tangent_of = [&](double* b) { return blocks_.at(b).pose ? kPoseTangentSize : blocks_.at(b).size; };
+  std::vector<double*> by_size;
+  for (double* b : block_order_)
+    if (marginalized(b)) by_size.push_back(b);
+  std::stable_sort(by_size.begin(), by_size.end(), [&](double* a, double* b) { return tangent_of(a) < tangent_of(b); });
+  std::unordered_set<double*> stage1;
+  for (double* b : by_size) {
+    bool alone = true;
+    for (std::size_t k : residuals_of[b])
+      for (double* other : residuals_[k].blocks) alone = alone && (other == b || stage1.count(other) == 0);
+    if (alone) stage1.insert(b);
   }
-  int total = m;
+
+  // Layout: [stage-1 | other marginalized | kept], each in first-seen order.
+  std::unordered_map<double*, int> offset;
+  std::vector<std::pair<int, int>> stage1_ranges;  // (offset, size)
+  int total = 0;
+  for (double* b : block_order_) {
+    if (!stage1.count(b)) continue;
+    offset[b] = total;
+    stage1_ranges.emplace_back(total, tangent_of(b));
+    total += tangent_of(b);
+  }
+  const int m1 = total;
+  for (double* b : block_order_) {
+    if (!marginalized(b) || stage1.count(b)) continue;
+    offset[b] = total;
+    total += tangent_of(b);
+  }
+  const int m = total;
   std::vector<MarginalizationPrior::Block> kept;
   for (double* b : block_order_) {
     if (marginalized(b)) continue;
     const BlockInfo& info = blocks_.at(b);
-    const int tangent = info.pose ? kPoseTangentSize : info.size;
     offset[b] = total;
-    total += tangent;
-    kept.push_back({b, info.size, tangent, info.pose, info.x0});
+    total += tangent_of(b);
+    kept.push_back({b, info.size, tangent_of(b), info.pose, info.x0});
   }
   const int n = total - m;
   if (n == 0) return nullptr;
@@ -190,17 +221,40 @@ std::unique_ptr<MarginalizationPrior> Marginalizer::marginalize() const {
     }
   }
 
-  Eigen::MatrixXd H_prior = H.bottomRightCorner(n, n);
-  Eigen::VectorXd g_prior = g.tail(n);
-  if (m > 0) {
-    const Eigen::MatrixXd H_mm = 0.5 * (H.topLeftCorner(m, m) + H.topLeftCorner(m, m).transpose());
+  // Stage 1: H_RR -= H_R1 P H_1R, g_R -= H_R1 P g_1 with P the block-diagonal
+  // pseudo-inverse of H_11 (R = everything after the stage-1 blocks).
+  const int r_size = total - m1;
+  Eigen::MatrixXd H_rr = H.bottomRightCorner(r_size, r_size);
+  Eigen::VectorXd g_r = g.tail(r_size);
+  if (m1 > 0) {
+    Eigen::MatrixXd H_r1_P(r_size, m1);
+    Eigen::VectorXd P_g1(m1);
+    for (const auto& [o, size] : stage1_ranges) {
+      const Eigen::MatrixXd H_bb = 0.5 * (H.block(o, o, size, size) + H.block(o, o, size, size).transpose());
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H_bb);
+      const auto keep = significant(eig.eigenvalues(), options_);
+      const Eigen::VectorXd inv = keep.select(eig.eigenvalues().cwiseInverse(), 0.0);
+      const Eigen::MatrixXd P = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
+      H_r1_P.middleCols(o, size) = H.block(m1, o, r_size, size) * P;
+      P_g1.segment(o, size) = P * g.segment(o, size);
+    }
+    H_rr -= H_r1_P * H.block(0, m1, m1, r_size);
+    g_r -= H.block(m1, 0, r_size, m1) * P_g1;
+  }
+
+  // Stage 2: the other marginalized blocks, by one pseudo-inverse.
+  const int m2 = m - m1;
+  Eigen::MatrixXd H_prior = H_rr.bottomRightCorner(n, n);
+  Eigen::VectorXd g_prior = g_r.tail(n);
+  if (m2 > 0) {
+    const Eigen::MatrixXd H_mm = 0.5 * (H_rr.topLeftCorner(m2, m2) + H_rr.topLeftCorner(m2, m2).transpose());
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H_mm);
     const auto keep = significant(eig.eigenvalues(), options_);
     const Eigen::VectorXd inv = keep.select(eig.eigenvalues().cwiseInverse(), 0.0);
     const Eigen::MatrixXd H_mm_pinv = eig.eigenvectors() * inv.asDiagonal() * eig.eigenvectors().transpose();
-    const Eigen::MatrixXd H_nm = H.bottomLeftCorner(n, m);
+    const Eigen::MatrixXd H_nm = H_rr.bottomLeftCorner(n, m2);
     H_prior -= H_nm * H_mm_pinv * H_nm.transpose();
-    g_prior -= H_nm * (H_mm_pinv * g.head(m));
+    g_prior -= H_nm * (H_mm_pinv * g_r.head(m2));
   }
   H_prior = 0.5 * (H_prior + H_prior.transpose()).eval();
 

@@ -26,6 +26,25 @@ void add_value_noise(cv::Mat& img, double texel_m, double cell_m, double amp, Rn
   img += up;
 }
 
+void skip_value_noise_draws(const cv::Mat& img, double texel_m, double cell_m, Rng& rng) {
+  const auto gw = static_cast<long>(std::ceil(img.cols * texel_m / cell_m)) + 2;
+  const auto gh = static_cast<long>(std::ceil(img.rows * texel_m / cell_m)) + 2;
+  for (long k = 0; k < gw * gh; ++k) (void)rng.uniform(-1.0, 1.0);
+}
+
+/// Multiplies img by 1 + the multi-octave grain (SparseTextureOptions).
+void add_grain(cv::Mat& img, double texel_m, const SparseTextureOptions& o, uint64_t seed) {
+  if (!(o.grain_amplitude > 0) || o.grain_octaves <= 0) return;
+  Rng rng(stream_id(seed, 0x6EA1u));
+  cv::Mat grain(img.size(), CV_32F, cv::Scalar(0));
+  // Uniform knots of half-width sqrt(3) * amplitude have std = amplitude.
+  const double half_width = std::sqrt(3.0) * o.grain_amplitude;
+  for (int k = 0; k < o.grain_octaves; ++k)
+    add_value_noise(grain, texel_m, std::max(texel_m, o.grain_finest_m * std::pow(2.0, k)), half_width, rng);
+  grain += 1.0;
+  img = img.mul(grain);
+}
+
 void fill(cv::Mat& img, const cv::Rect& r, float value) {
   const cv::Rect clipped = r & cv::Rect(0, 0, img.cols, img.rows);
   if (clipped.area() > 0) img(clipped).setTo(value);
@@ -41,7 +60,10 @@ cv::Mat paint_sparse_room_texture(int width, int height, double texel_m, uint64_
   cv::Mat img(height, width, CV_32F, cv::Scalar(base));
   add_value_noise(img, texel_m, 1.5, o.shading_amplitude, rng);
   add_value_noise(img, texel_m, 0.35, 0.5 * o.shading_amplitude, rng);
-  add_value_noise(img, texel_m, 2.5 * texel_m, o.grain_amplitude, rng);
+  // The draws the former single-octave grain took here keep the layout
+  // below (panels, patches, strips) of a seed where it was; the grain has
+  // its own stream.
+  skip_value_noise_draws(img, texel_m, 2.5 * texel_m, rng);
 
   // Plain panels of another albedo (mattresses, boards, posters' backs):
   // long edges, corners only at their four ends.
@@ -86,6 +108,7 @@ cv::Mat paint_sparse_room_texture(int width, int height, double texel_m, uint64_
       fill(img, speck & cv::Rect(x, y, sw, sh), static_cast<float>(rng.uniform(0.75, 0.95)));
     }
   }
+  add_grain(img, texel_m, o, seed);
   cv::Mat out;
   img.convertTo(out, CV_8U, 255.0);
   return out;

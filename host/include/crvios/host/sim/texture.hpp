@@ -66,12 +66,30 @@ cv::Mat paint_room_texture(int width, int height, double texel_m, uint64_t seed)
 struct SparseTextureOptions {
   double plain_albedo_min = 0.2, plain_albedo_max = 0.95;
   double shading_amplitude = 0.08;  ///< of the smooth large-scale variation
-  double grain_amplitude = 0.01;    ///< of the fine grain (fabric, paint)
+  /// Surface grain (fabric weave, carpet pile, paint, paper) on every
+  /// surface, prints included: a multiplicative albedo modulation summed
+  /// over grain_octaves octaves of value noise from grain_finest_m up, each
+  /// of relative std grain_amplitude (equal contrast per octave: the 1/f
+  /// amplitude spectrum of natural surfaces, so the grain looks alike from
+  /// 1 m and from 5 m). The amplitude is measured: in plain regions of the
+  /// real V1_01 frames (mattresses, carpet; 80 x 60 to 200 x 130 px) the
+  /// 7 px high-pass std is 3.5-3.9 DN at 135-165 DN, against 1.5 DN of
+  /// temporal noise alone: a grain of 2.2-2.4 % of the level; this grain
+  /// renders 2.2-2.3 % in the sim's plain regions 3-5 m away.
+  double grain_amplitude = 0.03;
+  int grain_octaves = 6;
+  double grain_finest_m = 0.004;  ///< one texel: finer than a pixel at 1 m (2.2 mm)
   double panels_per_m2 = 0.6;       ///< plain rectangles of another albedo
   double textured_fraction = 0.12;
   double patch_min_m = 0.3, patch_max_m = 1.3;
-  double patch_contrast = 0.55;     ///< dense texture's contrast inside a patch
-  double strips_per_m2 = 0.08;
+  /// Dense texture's contrast inside a patch: prints (posters, the play
+  /// mat, the checkerboard) are ink on paper, black 40 DN beside white at
+  /// or past saturation (255) in the real frames, so near full contrast.
+  double patch_contrast = 0.85;
+  /// Tape strips per m^2 of every face: the real floor under the flight
+  /// area carries ~0.6 (4 strips on the ~6 m^2 of floor the first
+  /// V1_01_micro frame sees), the walls next to none.
+  double strips_per_m2 = 0.25;
   double strip_width_m = 0.06;
 };
 cv::Mat paint_sparse_room_texture(int width, int height, double texel_m, uint64_t seed,

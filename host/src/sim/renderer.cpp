@@ -55,7 +55,8 @@ CameraRays::CameraRays(const CameraCalibration& camera) : width(camera.width), h
 }
 
 void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isometry3d& T_w_c, float weight,
-                   cv::Mat& accum, int row_begin, int row_end, const Lighting* lighting, cv::Mat* depth) {
+                   cv::Mat& accum, int row_begin, int row_end, const Lighting* lighting, cv::Mat* depth,
+                   float lod_bias) {
   const Eigen::Matrix3f R = T_w_c.linear().cast<float>();
   const Eigen::Vector3f o = T_w_c.translation().cast<float>();
   const std::vector<int> candidates =
@@ -71,7 +72,7 @@ void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isom
         if (z) z[c] = 0;
         continue;
       }
-      float value = weight * scene.shade(hit, rays.angle[base + static_cast<size_t>(c)]);
+      float value = weight * scene.shade(hit, rays.angle[base + static_cast<size_t>(c)], lod_bias);
       if (lighting) value *= lighting->irradiance(o + hit.t * d, hit.axis, o);
       out[c] += value;
       if (z) z[c] = hit.t;
@@ -101,12 +102,25 @@ ImageEffects ImageEffects::realistic() {
   e.motion_blur = e.velocity_blur = e.sensor_noise = e.auto_exposure = e.lighting = true;
   e.exposure_time_s = 0.006;
   e.base_gain = 0.75;
-  e.read_noise_dn = 1.3;
-  e.shot_noise_dn_per_dn = 0.01;
+  // Measured on the real V1_01_micro cam0 (rig at rest): the variance of
+  // consecutive-frame differences / 2 in flat regions grows linearly with
+  // the grey level, 0.9 DN^2 at 45, 2.3 at 145, 4.4 at 245 (quantization's
+  // 1/12 included), and is spatially white (neighbour correlation < 0.08).
+  e.read_noise_dn = 0.5;
+  e.shot_noise_dn_per_dn = 0.015;
   e.cam1_sensitivity = 0.9;
   e.max_blur_samples = 16;
   e.vignetting = 0.3;
-  e.optics_blur_px = 0.4;
+  // Real V1_01 edges of dark tape on the carpet rise 10-90 % over 1.4 px
+  // along their normal: a Gaussian of sigma 0.55 px in all, of which the
+  // pixel's own aperture (1 px box, sigma 0.29) is part; the renderer
+  // point-samples geometry, so the blur stands for both.
+  e.optics_blur_px = 0.5;
+  // Trilinear lookup at lod = log2(footprint) filters a texture with
+  // sigma ~0.5 footprint (the level's box, then its bilinear tent): nearly
+  // twice a pixel's box (0.29). 2^-0.75 = 0.59 brings it to the box, the
+  // lens blur above then acting on it as on geometry.
+  e.texture_lod_bias = -0.75;
   return e;
 }
 
@@ -171,7 +185,8 @@ cv::Mat FrameRenderer::render(size_t cam, double t, uint64_t frame_index) const 
   if (effects_.motion_blur && effects_.velocity_blur) {
     cv::Mat depth(rays.height, rays.width, CV_32F), sharp(rays.height, rays.width, CV_32F, cv::Scalar(0));
     const Eigen::Isometry3d T_w_c = camera_pose(cam, t);
-    render_albedo(scene_, rays, T_w_c, 1.0f, sharp, 0, rays.height, lighting, &depth);
+    render_albedo(scene_, rays, T_w_c, 1.0f, sharp, 0, rays.height, lighting, &depth,
+                  static_cast<float>(effects_.texture_lod_bias));
     // The exposure the camera picks for this view sets its blur length.
     ae = auto_exposure_factor(raw_mean(sharp), cam, t);
     T *= ae;
@@ -190,7 +205,8 @@ cv::Mat FrameRenderer::render(size_t cam, double t, uint64_t frame_index) const 
   } else {
     for (int j = 0; j < n; ++j) {
       const double tj = t - 0.5 * T + (j + 0.5) * T / n;
-      render_albedo(scene_, rays, camera_pose(cam, tj), 1.0f / static_cast<float>(n), accum, 0, rays.height, lighting);
+      render_albedo(scene_, rays, camera_pose(cam, tj), 1.0f / static_cast<float>(n), accum, 0, rays.height, lighting,
+                    nullptr, static_cast<float>(effects_.texture_lod_bias));
     }
     ae = auto_exposure_factor(raw_mean(accum), cam, t);
   }

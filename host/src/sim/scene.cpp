@@ -165,13 +165,13 @@ bool Scene::intersect(const Eigen::Vector3f& o, const Eigen::Vector3f& d, Hit& h
   return true;
 }
 
-float Scene::shade(const Hit& hit, float pixel_angle) const {
+float Scene::shade(const Hit& hit, float pixel_angle, float lod_bias) const {
   // Footprint: the pixel's extent on the surface, geometric-mean-like
   // compromise between its minor (t*angle) and major (t*angle/cos) axes
   // (the major axis alone blurs oblique floors too much, the minor alone
   // lets them alias).
   const float along = hit.t * pixel_angle / static_cast<float>(texel_m_);
-  const float lod = fast_log2(along) - 0.7f * fast_log2(hit.cos_incidence);
+  const float lod = fast_log2(along) - 0.7f * fast_log2(hit.cos_incidence) + lod_bias;
   return faces_[static_cast<size_t>(hit.face)].texture.sample(hit.u, hit.v, lod);
 }
 

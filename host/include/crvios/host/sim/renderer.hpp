@@ -41,7 +41,7 @@ struct CameraRays {
 /// depth (CV_32F), writes each pixel's distance along its ray (0: no hit).
 void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isometry3d& T_w_c, float weight,
                    cv::Mat& accum, int row_begin, int row_end, const Lighting* lighting = nullptr,
-                   cv::Mat* depth = nullptr);
+                   cv::Mat* depth = nullptr, float lod_bias = 0.0f);
 
 /// Image effects. The defaults are the clean renderer (`crvios sim --clean`);
 /// realistic() is what `crvios sim` renders by default.
@@ -72,6 +72,10 @@ struct ImageEffects {
   /// real V1_01_micro cam1 is 10 % darker, 130 vs 145 grey levels).
   double cam1_sensitivity = 1.0;
   double optics_blur_px = 0;   ///< Gaussian sigma of the lens' point spread (0 = none)
+  /// Shift of the texture's mipmap level, octaves (< 0: sharper, closer to
+  /// a pixel's own box filter than trilinear mipmapping; 0 = the clean
+  /// renderer's anti-aliasing).
+  double texture_lod_bias = 0;
 
   /// The realistic camera, calibrated against real EuRoC V1_01 frames with
   /// `crvios sim-compare` (host/src/sim/README.md).

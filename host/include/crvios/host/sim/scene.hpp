@@ -54,8 +54,9 @@ class Scene {
   /// Objects that may be seen from o within half_angle (rad) of the unit
   /// axis: a conservative cull by bounding spheres, done once per frame.
   std::vector<int> objects_in_cone(const Eigen::Vector3d& o, const Eigen::Vector3d& axis, double half_angle) const;
-  /// Albedo at a hit for a pixel of angular size pixel_angle (rad).
-  float shade(const Hit& hit, float pixel_angle) const;
+  /// Albedo at a hit for a pixel of angular size pixel_angle (rad);
+  /// lod_bias (octaves, <= 0 sharper) shifts the mipmap level chosen.
+  float shade(const Hit& hit, float pixel_angle, float lod_bias = 0.0f) const;
 
   const Eigen::AlignedBox3d& room() const { return room_; }
   const std::vector<Eigen::AlignedBox3d>& objects() const { return objects_; }

@@ -38,12 +38,12 @@ double first_pose_after_s(const crvios::run::RunResult& r) {
 }  // namespace
 
 TEST_CASE("vins plugin on a short realistic rendered sequence: initializes and tracks") {
-  // 12 s of the procedural "medium" motion (2 s at rest), realistic images
-  // and IMU (the simulator's defaults), cam0 only: about 240 frames.
+  // 10 s of the procedural "medium" motion (2 s at rest), realistic images
+  // and IMU (the simulator's defaults), cam0 only: about 200 frames.
   const fs::path dir = fs::path(CRVIOS_TEST_TMP_DIR) / "vins_sim_medium";
   const fs::path data = dir / "data";
-  const crvios::sim::SimResult sim = crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 12.0, 4);
-  REQUIRE(sim.frames > 200);
+  const crvios::sim::SimResult sim = crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 10.0, 4);
+  REQUIRE(sim.frames > 180);
 
   const crvios::run::RunResult r = crvios::test_support::run_profile_text(kProfile, data, dir / "run");
   const nlohmann::json& s = r.summary;

@@ -2,6 +2,7 @@
 
 #include "crvios/host/sim/rng.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace crvios::sim {
@@ -17,6 +18,8 @@ void ideal_imu(const core::BodyState& s, const ImuCalibration& imu, Eigen::Vecto
   gyro_i = R_b_i.transpose() * s.omega_b;
   accel_i = R_w_i.transpose() * (a_w_i - g_w);
 }
+
+double vibration_onset_for(double stationary_start_s) { return std::max(0.0, stationary_start_s - 1.0); }
 
 std::vector<ImuRecord> simulate_imu(const core::Trajectory& trajectory, const ImuCalibration& imu,
                                     const std::vector<int64_t>& t_ns, int64_t origin_ns,
@@ -39,6 +42,13 @@ std::vector<ImuRecord> simulate_imu(const core::Trajectory& trajectory, const Im
   const std::vector<Eigen::Vector3d> extra_g = colored_noise(t_ns.size(), imu.rate_hz, noise.gyro_vibration, vib_g);
   const std::vector<Eigen::Vector3d> extra_a = colored_noise(t_ns.size(), imu.rate_hz, noise.accel_vibration, vib_a);
 
+  auto vibration_gain = [&](int64_t t) {
+    const double since = static_cast<double>(t - t_ns.front()) * 1e-9 - noise.vibration_onset_s;
+    if (noise.vibration_ramp_s <= 0.0) return since >= 0.0 ? 1.0 : 0.0;
+    const double x = std::clamp(since / noise.vibration_ramp_s, 0.0, 1.0);
+    return x * x * (3.0 - 2.0 * x);
+  };
+
   std::vector<ImuRecord> out;
   out.reserve(t_ns.size());
   Eigen::Vector3d bg = noise.bias_gyro0, ba = noise.bias_accel0;
@@ -48,8 +58,9 @@ std::vector<ImuRecord> simulate_imu(const core::Trajectory& trajectory, const Im
     ideal_imu(trajectory.state(static_cast<double>(t - origin_ns) * 1e-9), imu, r.gyro_i, r.accel_i);
     r.bias_gyro = bg;
     r.bias_accel = ba;
-    r.gyro_i += bg + extra_g[out.size()];
-    r.accel_i += ba + extra_a[out.size()];
+    const double gain = vibration_gain(t);
+    r.gyro_i += bg + gain * extra_g[out.size()];
+    r.accel_i += ba + gain * extra_a[out.size()];
     if (noise.white_noise) {
       r.gyro_i += sd_g * draw3(white);
       r.accel_i += sd_a * draw3(white);

@@ -159,6 +159,7 @@ SimSetup prepare_simulation(const SimOptions& options) {
   if (options.imu_vibration && !options.noise_free) {
     n.gyro_vibration = realistic_gyro_vibration();
     n.accel_vibration = realistic_accel_vibration();
+    n.vibration_onset_s = vibration_onset_for(s.motion.stationary_start_s);
   }
   Rng bias_rng(stream_id(options.seed, 0xB1A5u));
   const Eigen::Vector3d random_bg(0.01 * bias_rng.gaussian(), 0.01 * bias_rng.gaussian(), 0.01 * bias_rng.gaussian());
@@ -245,6 +246,7 @@ SimResult write_simulation(const SimSetup& setup, const SimOptions& options, con
     info["kalibr_timeshift_cam_imu_s"] = -options.time_offset_s;
     info["imu_noise"] = {{"white_noise", setup.imu_noise.white_noise},
                          {"vibration", !setup.imu_noise.gyro_vibration.empty()},
+                         {"vibration_onset_s", setup.imu_noise.vibration_onset_s},
                          {"bias_random_walk", setup.imu_noise.bias_random_walk},
                          {"initial_bias_gyro", vec(setup.imu_noise.bias_gyro0)},
                          {"initial_bias_accel", vec(setup.imu_noise.bias_accel0)}};

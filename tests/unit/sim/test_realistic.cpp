@@ -15,6 +15,8 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
+#include <string>
 #include <set>
 
 using namespace crvios::sim;
@@ -157,4 +159,50 @@ TEST_CASE("a realistic sequence is byte-identical for a seed; its sensor.yaml di
   CHECK(info["calibration_truth"]["cameras"][0]["true"]["fx"] == crvios::Calibration::euroc().cameras[0].fx);
   CHECK(info["effects"]["texture"] == "sparse");
   CHECK(info["imu_noise"]["vibration"] == true);
+}
+
+TEST_CASE("the rotor vibration is gated off while the rig stands at the start, and on 1 s before it moves") {
+  SimOptions o;
+  o.out_dir = test::tmp_dir("vibration_gate");
+  o.preset = Preset::Medium;
+  o.duration_s = 5.0;
+  o.stationary_s = 3.0;
+  o.seed = 2;
+  o.write_images = false;
+  o.imu_vibration = true;
+  const SimSetup setup = prepare_simulation(o);
+  write_simulation(setup, o);
+  // The preset's speed passes 0.05 m/s a little after its 3 s of rest.
+  CHECK(setup.imu_noise.vibration_onset_s > 1.9);
+  CHECK(setup.imu_noise.vibration_onset_s < 2.6);
+  std::ifstream csv(o.out_dir + "/mav0/imu0/data.csv");
+  REQUIRE(csv.good());
+  std::vector<double> before, after;  // accelerometer x at rest
+  std::string line;
+  int64_t t0 = -1;
+  while (std::getline(csv, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<double> v;
+    std::stringstream fields(line);
+    std::string cell;
+    while (std::getline(fields, cell, ',')) v.push_back(std::stod(cell));
+    REQUIRE(v.size() == 7);
+    const auto t_ns = static_cast<int64_t>(v[0]);
+    if (t0 < 0) t0 = t_ns;
+    const double t = static_cast<double>(t_ns - t0) * 1e-9;
+    if (t < 1.5) before.push_back(v[4]);
+    if (t > setup.imu_noise.vibration_onset_s + 0.6 && t < 3.0) after.push_back(v[4]);
+  }
+  auto stddev = [](const std::vector<double>& v) {
+    double m = 0, s2 = 0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    for (double x : v) s2 += (x - m) * (x - m);
+    return std::sqrt(s2 / static_cast<double>(v.size()));
+  };
+  REQUIRE(before.size() > 200);
+  REQUIRE(after.size() > 20);
+  MESSAGE("accelerometer x std at rest: " << stddev(before) << " m/s^2 before the onset, " << stddev(after) << " after");
+  CHECK(stddev(before) < 0.1);
+  CHECK(stddev(after) > 3.0 * stddev(before));
 }

@@ -30,7 +30,19 @@ struct ImuNoiseOptions {
   uint64_t seed = 1;
   /// Extra noise spectra (empty: none), in the IMU frame.
   std::vector<SpectralBand> gyro_vibration, accel_vibration;
+  /// Rest gate of the vibration: none before this time (seconds after the
+  /// first sample), full after a smooth ramp of vibration_ramp_s. The real
+  /// rotors are off while the MAV stands at the start (V1_01: residual
+  /// accelerometer std 0.2-0.4 m/s^2 over its first 4 s, 1.1-1.6 m/s^2 from
+  /// the spin-up at about 4.2 s, 1 s before takeoff at 5.2 s). 0: from the start.
+  double vibration_onset_s = 0.0;
+  double vibration_ramp_s = 0.5;
 };
+
+/// The vibration onset for a trajectory that stands still for
+/// `stationary_start_s` seconds: the spin-up lead of V1_01 (1 s) before
+/// the takeoff, never before the first sample.
+double vibration_onset_for(double stationary_start_s);
 
 /// The excess of the real V1_01 residual spectrum over the datasheet white
 /// noise, per band and axis (measured with `crvios sim-compare`; see

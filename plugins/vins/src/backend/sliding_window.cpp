@@ -218,8 +218,12 @@ void SlidingWindow::Impl::optimize(WindowReport& report) {
   const backend::SolveResult solved = problem.solve(slots, count, &prior);
   if (prior.cost) {
     const Eigen::Isometry3d T_w_i0_after = slots[0].T_w_i();
-    const double dyaw =
-        core::yaw_of(T_w_i0_before.linear()) - core::yaw_of(T_w_i0_after.linear());
+    // The rotation about z closest to M = R_before R_after^T (which maps the
+    // solved attitude back onto the old one). Not a difference of yaw
+    // angles: those are ill-conditioned when the body x axis is near
+    // vertical, as the EuRoC IMU's is.
+    const Eigen::Matrix3d M = T_w_i0_before.linear() * T_w_i0_after.linear().transpose();
+    const double dyaw = std::atan2(M(1, 0) - M(0, 1), M(0, 0) + M(1, 1));
     const Eigen::Matrix3d R_fix = Eigen::AngleAxisd(dyaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     for (int k = 0; k < count; ++k) {
       common::NavState st = slots[static_cast<size_t>(k)].nav_state();

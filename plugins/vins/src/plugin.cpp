@@ -66,6 +66,8 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     p_solver_time_ = declare_param({"vins.solver_time_ms", "time cap of one solve", "ms", 5.0, 1000.0, 40.0, false, false});
     p_imu_noise_scale_ = declare_param({"vins.imu_noise_scale", "factor on the calibrated IMU white-noise densities",
                                         "", 0.5, 100.0, 20.0, false, false});
+    p_estimate_extrinsic_ = declare_param({"vins.estimate_extrinsic", "refine the camera-IMU extrinsic online (1) or hold it (0)",
+                                           "", 0, 1, 1, true, false});
     p_imu_walk_scale_ = declare_param({"vins.imu_walk_scale", "factor on the calibrated bias random walks", "", 0.1,
                                        100.0, 1.0, false, false});
   }
@@ -91,6 +93,7 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     opt.imu_noise.accel_noise_density = white * imu.accel_noise_density;
     opt.imu_noise.gyro_random_walk = walk * imu.gyro_random_walk;
     opt.imu_noise.accel_random_walk = walk * imu.accel_random_walk;
+    opt.estimate_extrinsic = param(p_estimate_extrinsic_) > 0.5;
     opt.init.gravity = imu.gravity_magnitude;
     // VINS-Mono's thresholds are in pixels at its virtual focal length 460;
     // here they are in pixels of this camera.
@@ -167,7 +170,7 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
   int64_t prev_frame_ns_ = -1, last_t_ns_ = -1;
   bool lost_this_frame_ = false;
   size_t p_window_, p_max_iterations_, p_min_distance_, p_sigma_, p_parallax_, p_solver_time_, p_imu_noise_scale_,
-      p_imu_walk_scale_;
+      p_imu_walk_scale_, p_estimate_extrinsic_;
   VinsStages stage_index_{stages()};
 };
 

@@ -213,9 +213,19 @@ void SlidingWindow::Impl::optimize(WindowReport& report) {
   // Yaw and position are unobservable: with a prior nothing holds them, so
   // the solution is moved back to slot 0's yaw and position before the solve.
   const Eigen::Isometry3d T_w_i0_before = slots[0].T_w_i();
+  settings.estimate_extrinsic = options.estimate_extrinsic;
   WindowProblem problem(settings, camera, T_i_c_block);
   problem.build(slots, count, tracks);
   const backend::SolveResult solved = problem.solve(slots, count, &prior);
+  if (options.estimate_extrinsic) {
+    const Eigen::Isometry3d T_i_c_solved = [&] {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = optimization::pose_rotation(T_i_c_block.data()).normalized().toRotationMatrix();
+      T.translation() = optimization::pose_position(T_i_c_block.data());
+      return T;
+    }();
+    T_i_c = T_i_c_solved;
+  }
   if (prior.cost) {
     const Eigen::Isometry3d T_w_i0_after = slots[0].T_w_i();
     // The rotation about z closest to M = R_before R_after^T (which maps the

@@ -67,7 +67,10 @@ SolveResult WindowProblem::solve(std::vector<Slot>& slots, int count, Prior* pri
     problem.AddParameterBlock(s.speed_bias.data(), optimization::kSpeedBiasSize);
   }
   problem.AddParameterBlock(T_i_c_block_.data(), optimization::kPoseSize, &pose_manifold_);
-  problem.SetParameterBlockConstant(T_i_c_block_.data());
+  // Without a prior (right after initialization) the first window alone
+  // does not pin the extrinsic well: it stays at the calibration until the
+  // prior carries what earlier windows saw of it.
+  if (!settings_.estimate_extrinsic || !(prior && prior->cost)) problem.SetParameterBlockConstant(T_i_c_block_.data());
   for (double* rho : depth_blocks_) problem.AddParameterBlock(rho, 1);
   for (Residual& r : residuals_) problem.AddResidualBlock(r.cost.get(), r.robust ? loss_.get() : nullptr, r.blocks);
   if (prior && prior->cost) {

@@ -35,6 +35,9 @@ struct ProblemSettings {
   int max_iterations = 8;
   double max_solver_time_s = 0.04;
   double max_depth = 100.0;
+  /// The camera-IMU extrinsic is a free block (refined online, kept in the
+  /// prior); false: held at its value.
+  bool estimate_extrinsic = true;
 };
 
 struct SolveResult {

@@ -25,7 +25,8 @@
 // consecutive slots, reprojection factors (pixel residuals, Cauchy loss)
 // of every feature observed at least twice with a valid depth, and the
 // prior; at most max_iterations Dogleg iterations and a solver time cap.
-// The camera-IMU extrinsic is held fixed at the calibration.
+// The camera-IMU extrinsic starts at the calibration and is refined online
+// (a free block once a prior exists; estimate_extrinsic).
 //
 // Initialization: until it succeeds, frames fill the window with the
 // same keyframe rule (nothing is marginalized into a prior) and the
@@ -81,6 +82,10 @@ struct WindowOptions {
   double max_translation_jump = 5.0; ///< metres between the two newest slots
   double max_rotation_jump_deg = 50.0;
   int min_init_interval_frames = 2;  ///< frames between two initialization attempts
+  /// Refine the camera-IMU extrinsic online, as VINS-Mono's
+  /// ESTIMATE_EXTRINSIC: a calibration as users have it is off by about
+  /// 0.1-0.2 deg and a few mm, which a monocular window turns into drift.
+  bool estimate_extrinsic = true;
   InitOptions init;
 };
 

@@ -1,6 +1,7 @@
 #include "crvios/host/plugin_host/plugin_library.hpp"
 
 #include <boost/dll/shared_library.hpp>
+#include <dlfcn.h>
 
 #include <condition_variable>
 #include <filesystem>
@@ -153,6 +154,14 @@ std::shared_ptr<PluginLibrary> PluginLibrary::open(const std::string& path_in) {
   } catch (const std::exception& e) {
     throw PluginError(path + ": cannot load: " + dl_reason(e));
   }
+  // Never unmapped once loaded (RTLD_NODELETE, set on the loaded image by a
+  // second, no-load open): a plugin's dependencies may keep global state
+  // that outlives dlclose (Ceres' glog and gflags registries, atexit
+  // handlers, thread-locals), which would dangle or crash at exit once the
+  // code is gone. The plugin's own init/deinit still run on every load and
+  // unload; only the image stays. Discovery opens every library on the
+  // search path, so this applies to plugins that are never used, too.
+  if (void* pin = ::dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_NOLOAD | RTLD_NODELETE)) ::dlclose(pin);
   if (!impl->library.has(CRVIOS_ENTRY_SYMBOL))
     throw PluginError(path + ": not a crvios plugin: symbol " CRVIOS_ENTRY_SYMBOL " not found");
   impl->entry = &impl->library.get<int32_t(uint32_t, uint32_t, uint32_t*, const crvios_library**)>(CRVIOS_ENTRY_SYMBOL);

@@ -78,10 +78,9 @@ TEST_CASE("creation refusals carry the plugin's reason") {
   CHECK_THROWS_AS(lib->create_policy("imu_dead_reckoning", "{}"), crvios::PluginError);
 }
 
-TEST_CASE("a library stays loaded while an instance lives, and is unloaded after") {
+TEST_CASE("a library stays loaded while an instance lives, and is unloaded after (its image stays pinned)") {
   const std::string path = c_examples_path();
   REQUIRE_FALSE(PluginLibrary::is_loaded(path));
-  REQUIRE_FALSE(mapped(path));
   EstimatorInstance e;
   PolicyInstance p;
   {
@@ -99,8 +98,9 @@ TEST_CASE("a library stays loaded while an instance lives, and is unloaded after
   CHECK(PluginLibrary::is_loaded(path));  // the policy still holds it
   CHECK(p.param("decimation.every_n") == doctest::Approx(5.0));
   p.reset();
-  CHECK_FALSE(PluginLibrary::is_loaded(path));
-  CHECK_FALSE(mapped(path));  // deinit ran and dlclose unmapped the file
+  CHECK_FALSE(PluginLibrary::is_loaded(path));  // deinit ran, the handle is closed
+  // ... but the image is never unmapped (RTLD_NODELETE; see plugin_api/README.md).
+  CHECK(mapped(path));
   CHECK(PluginLibrary::loaded_count() == 0);
 }
 

@@ -117,12 +117,26 @@ void SyntheticStream::render(size_t index, uint32_t camera, std::vector<uint8_t>
   std::vector<float>& rays = rays_[camera];
   if (rays.empty()) {
     // Through the calibrated model (distortion included), so that the
-    // estimator's own undistortion sees a consistent geometry.
+    // estimator's own undistortion sees a consistent geometry. Undistorted
+    // on a grid every kStep pixels and interpolated bilinearly in between
+    // (the map is smooth; per-pixel iterative undistortion took seconds
+    // under the sanitizers, longer than a check's time limit).
+    constexpr uint32_t kStep = 8;
     const core::CameraModel model = core::CameraModel::from_abi(cam);
+    const uint32_t gw = w / kStep + 2, gh = h / kStep + 2;
+    std::vector<Eigen::Vector2d> grid(static_cast<size_t>(gw) * gh);
+    for (uint32_t j = 0; j < gh; ++j)
+      for (uint32_t i = 0; i < gw; ++i)
+        grid[static_cast<size_t>(j) * gw + i] = model.pixel_to_normalized(Eigen::Vector2d(i * kStep, j * kStep));
     rays.resize(static_cast<size_t>(w) * h * 2);
     for (uint32_t v = 0; v < h; ++v)
       for (uint32_t u = 0; u < w; ++u) {
-        const Eigen::Vector2d n = model.pixel_to_normalized(Eigen::Vector2d(u, v));
+        const uint32_t i = u / kStep, j = v / kStep;
+        const double a = static_cast<double>(u % kStep) / kStep, b = static_cast<double>(v % kStep) / kStep;
+        const Eigen::Vector2d n = (1 - a) * (1 - b) * grid[static_cast<size_t>(j) * gw + i] +
+                                  a * (1 - b) * grid[static_cast<size_t>(j) * gw + i + 1] +
+                                  (1 - a) * b * grid[static_cast<size_t>(j + 1) * gw + i] +
+                                  a * b * grid[static_cast<size_t>(j + 1) * gw + i + 1];
         rays[(static_cast<size_t>(v) * w + u) * 2] = static_cast<float>(n.x());
         rays[(static_cast<size_t>(v) * w + u) * 2 + 1] = static_cast<float>(n.y());
       }

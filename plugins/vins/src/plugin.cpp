@@ -151,7 +151,9 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
   }
 
   uint32_t tracking_status() const override {
-    if (lost_this_frame_) return CRVIOS_TRACKING_LOST;
+    // A reset leaves no state, and the ABI pairs "no state" with
+    // INITIALIZING: the reset shows in frames.csv as ok -> initializing (and
+    // in the log); lost_this_frame_ only keeps the record of it.
     return window_ && window_->initialized() ? CRVIOS_TRACKING_OK : CRVIOS_TRACKING_INITIALIZING;
   }
 

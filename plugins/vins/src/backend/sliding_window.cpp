@@ -245,7 +245,6 @@ void SlidingWindow::Impl::optimize(WindowReport& report) {
   }
   report.iterations = solved.iterations;
   report.features_used = solved.features_used;
-  remove_outliers();
   report.triangulation_ns += (t1 - t0);
   report.solve_ns += core::thread_cpu_ns() - t1;
 
@@ -260,6 +259,11 @@ void SlidingWindow::Impl::optimize(WindowReport& report) {
     }
     report.marginalization_ns += core::thread_cpu_ns() - t3;
   }
+  // After the marginalization: the factors it linearizes point at the
+  // inverse depths of the tracks, which removing a track frees.
+  const int64_t t4 = core::thread_cpu_ns();
+  remove_outliers();
+  report.solve_ns += core::thread_cpu_ns() - t4;
 }
 
 void SlidingWindow::Impl::remove_outliers() {

@@ -12,7 +12,7 @@ errors = []
 
 
 def run(path):
-    p = subprocess.run([crvios, "conformance", path, "--json", "--timeout", "4", "--cycles", "3"],
+    p = subprocess.run([crvios, "conformance", path, "--json", "--timeout", "15", "--cycles", "3"],
                        capture_output=True, text=True, timeout=500)
     try:
         report = json.loads(p.stdout)

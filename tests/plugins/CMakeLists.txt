@@ -4,9 +4,10 @@
 #  - crvios_glue_example (C++): estimator mono_example, the smallest
 #    estimator on the shared estimator glue (plugins/common .../plugin/); a
 #    regular plugin, so the conformance suite runs on it.
-#  - crvios_broken, crvios_broken_policy, crvios_abi2_only: faulty fixtures
-#    (an estimator, a policy, an ABI-2-only library) for the conformance
-#    suite and the loader tests, built OUTSIDE the plugin directory (and
+#  - crvios_broken, crvios_broken_policy, crvios_abi2_only, crvios_diverging:
+#    faulty fixtures (an estimator, a policy, an ABI-2-only library, an
+#    estimator whose state diverges on a chosen frame) for the conformance
+#    suite, the loader tests and the host's divergence detection, built OUTSIDE the plugin directory (and
 #    never installed) so that no search path finds them by accident.
 crvios_add_plugin(c_examples SOURCES
   c_examples/library.c c_examples/imu_dead_reckoning.c c_examples/fixed_decimation.c c_examples/c_params.c
@@ -28,7 +29,8 @@ endfunction()
 crvios_add_broken_fixture(broken broken/broken.c)
 crvios_add_broken_fixture(broken_policy broken/broken_policy.c)
 crvios_add_broken_fixture(abi2_only broken/abi2_only.c)
-add_custom_target(crvios_test_plugins DEPENDS c_examples glue_example broken broken_policy abi2_only)
+crvios_add_broken_fixture(diverging broken/diverging.c)
+add_custom_target(crvios_test_plugins DEPENDS c_examples glue_example broken broken_policy abi2_only diverging)
 
 # The ABI headers compile on their own as C11 and as C++17 with
 # -Wall -Wextra -pedantic -Werror (always, whatever CRVIOS_WERROR says): one

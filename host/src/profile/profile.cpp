@@ -29,10 +29,13 @@ std::string Issue::str() const {
 namespace {
 
 const std::vector<std::string> kTopKeys = {"$schema", "name",          "description", "estimator", "policies",
-                                           "resources", "player",     "dataset",     "plugin_dirs", "output"};
+                                           "resources", "player",     "dataset",     "plugin_dirs", "output",
+                                           "divergence"};
 const std::vector<std::string> kPluginKeys = {"plugin", "params", "config"};
 const std::vector<std::string> kPlayerKeys = {"mode", "rate", "queue_size", "clock"};
 const std::vector<std::string> kDatasetKeys = {"cameras"};
+const std::vector<std::string> kDivergenceKeys = {"enabled",          "action",               "max_speed_mps",
+                                                  "step_tolerance_m", "max_position_sigma_m", "max_resets"};
 const std::vector<std::string> kOutputKeys = {"progress"};
 
 const std::regex& id_pattern() {
@@ -91,6 +94,19 @@ void parse_player(Checker& check, const json& j, PlayerSettings& out) {
     out.clock = *clock == "wall" ? PlayerClock::Wall : *clock == "virtual" ? PlayerClock::Virtual : PlayerClock::Auto;
 }
 
+void parse_divergence(Checker& check, const json& j, DivergenceSettings& out) {
+  const std::string path = "/divergence";
+  if (!check.object(j, path, kDivergenceKeys)) return;
+  if (auto enabled = check.boolean(j, path, "enabled")) out.enabled = *enabled;
+  if (auto action = check.choice(j, path, "action", {"stop", "reset"}))
+    out.action = *action == "reset" ? DivergenceAction::Reset : DivergenceAction::Stop;
+  if (auto v = check.number(j, path, "max_speed_mps", 0.0, 1e5, /*min_exclusive=*/true)) out.max_speed_mps = *v;
+  if (auto v = check.number(j, path, "step_tolerance_m", 0.0, 1e6)) out.step_tolerance_m = *v;
+  if (auto v = check.number(j, path, "max_position_sigma_m", 0.0, 1e9, /*min_exclusive=*/true))
+    out.max_position_sigma_m = *v;
+  if (auto v = check.integer(j, path, "max_resets", 0, 100000)) out.max_resets = static_cast<int>(*v);
+}
+
 void parse_document(Checker& check, const json& j, const fs::path& base_dir, Profile& p) {
   if (!check.object(j, "", kTopKeys, {"name", "estimator"})) return;
   if (auto name = check.string(j, "", "name")) {
@@ -126,6 +142,7 @@ void parse_document(Checker& check, const json& j, const fs::path& base_dir, Pro
     }
   }
   if (j.contains("player")) parse_player(check, j.at("player"), p.player);
+  if (j.contains("divergence")) parse_divergence(check, j.at("divergence"), p.divergence);
   if (j.contains("dataset") && check.object(j.at("dataset"), "/dataset", kDatasetKeys)) {
     if (auto c = check.integer(j.at("dataset"), "/dataset", "cameras", 1, 2)) p.dataset.cameras = static_cast<int>(*c);
   }
@@ -170,6 +187,12 @@ json Profile::resolved() const {
                    {"clock", player.clock == PlayerClock::Wall      ? "wall"
                              : player.clock == PlayerClock::Virtual ? "virtual"
                                                                     : "auto"}};
+  out["divergence"] = {{"enabled", divergence.enabled},
+                       {"action", divergence.action == DivergenceAction::Reset ? "reset" : "stop"},
+                       {"max_speed_mps", divergence.max_speed_mps},
+                       {"step_tolerance_m", divergence.step_tolerance_m},
+                       {"max_position_sigma_m", divergence.max_position_sigma_m},
+                       {"max_resets", divergence.max_resets}};
   out["dataset"] = {{"cameras", dataset.cameras}};
   out["plugin_dirs"] = json::array();
   for (const auto& d : plugin_dirs) out["plugin_dirs"].push_back(d.string());

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <deque>
 #include <exception>
+#include <optional>
 #include <thread>
 
 #include "crvios/host/error.hpp"
@@ -78,6 +79,9 @@ Player::Player(plugin_host::EstimatorInstance& estimator, std::vector<plugin_hos
       observer_(observer) {
   stage_times_ = plugin_host::StageTimes(estimator_.raw());
   if (config_.queue_size == 0) config_.queue_size = 1;
+  if (config_.divergence.enabled && config_.divergence.action == profile::DivergenceAction::Reset &&
+      !config_.make_estimator)
+    throw PluginError("player: divergence action reset needs a way to make a fresh estimator");
   const std::vector<crvios_param_info>& params = chain_.params();
   std::vector<bool> logged(params.size(), false);
   static const char* const kCanonical[] = CRVIOS_CANONICAL_PARAM_IDS;
@@ -102,7 +106,7 @@ std::vector<std::pair<std::string, double>> Player::final_params() const {
 /// One run: the estimator-thread loop and the helpers it shares with start.
 class PlayerLoop {
  public:
-  explicit PlayerLoop(Player& player) : p_(player) {}
+  explicit PlayerLoop(Player& player) : p_(player), detector_(player.config_.divergence) {}
 
   void message(const std::string& text) {
     if (p_.observer_ != nullptr) p_.observer_->on_message(text);
@@ -147,6 +151,11 @@ class PlayerLoop {
           virtual_arrival(item);
         } else {
           frame(item.event);
+        }
+        if (stats_.stopped_diverged) {
+          // Let the reader stop too; what is queued is not played.
+          queue.abort();
+          break;
         }
       }
       stats_.estimator_cpu_seconds = static_cast<double>(thread_cpu_ns() - cpu_start) * 1e-9;
@@ -283,7 +292,61 @@ class PlayerLoop {
     }
     record.status = status_;
     p_.chain_.finish(decision, fate);
+    if (divergence_) diverged(record);
     after_frame(record, event.t_ns, cpu_ns);
+  }
+
+  /// The frame's state diverged: notes it in the record, the log and the
+  /// stats, then resets the estimator or marks the run stopped.
+  void diverged(FrameRecord& record) {
+    const DivergenceEvent event = *divergence_;
+    divergence_.reset();
+    stats_.divergences.push_back(event);
+    const bool reset = p_.config_.divergence.action == profile::DivergenceAction::Reset &&
+                       stats_.estimator_resets < static_cast<size_t>(p_.config_.divergence.max_resets);
+    std::string what = "diverged (" + event.criterion + ": " + event.reason + ")";
+    if (reset) {
+      what += "; estimator reset (" + std::to_string(stats_.estimator_resets + 1) + ")";
+    } else if (p_.config_.divergence.action == profile::DivergenceAction::Reset) {
+      what += "; run stopped (max_resets " + std::to_string(p_.config_.divergence.max_resets) + " reached)";
+    } else {
+      what += "; run stopped";
+    }
+    record.reason += (record.reason.empty() ? "" : "; ") + what;
+    message("estimator " + p_.estimator_.plugin_id() + " at t_ns=" + std::to_string(event.t_ns) + " frame " +
+            std::to_string(event.frame_index) + ": " + what);
+    if (p_.observer_ != nullptr) p_.observer_->on_divergence(event, reset ? "reset" : "stop");
+    if (reset) {
+      reset_estimator();
+    } else {
+      stats_.stopped_diverged = true;
+    }
+  }
+
+  /// Replaces the estimator by a fresh instance with the parameter values
+  /// in force now (the policies' changes included), started. The ABI has no
+  /// reset call: destroy, create and start is the lifecycle every plugin has.
+  void reset_estimator() {
+    plugin_host::EstimatorInstance fresh = p_.config_.make_estimator();
+    const std::vector<crvios_param_info>& params = p_.chain_.params();
+    for (size_t i = 0; i < params.size(); ++i) {
+      const double value = p_.chain_.values()[i];
+      const std::optional<double> now = fresh.param(params[i].id);
+      if (now && *now == value) continue;
+      const int32_t rc = fresh.set_param(params[i].id, value);
+      if (rc != CRVIOS_OK)
+        message("reset: the fresh estimator refused " + std::string(params[i].id) + "=" + std::to_string(value) +
+                " (" + status_name(rc) + "): " + fresh.last_error());
+    }
+    const int32_t rc = fresh.start();
+    if (rc < 0)
+      throw PluginError("reset: the fresh estimator " + fresh.plugin_id() + " refused to start (" + status_name(rc) +
+                        "): " + fresh.last_error());
+    p_.estimator_ = std::move(fresh);
+    p_.stage_times_ = plugin_host::StageTimes(p_.estimator_.raw());
+    status_ = CRVIOS_TRACKING_INITIALIZING;
+    detector_.restart();
+    ++stats_.estimator_resets;
   }
 
   /// Gives the frame to the estimator; fills the record's outcome, CPU time,
@@ -341,7 +404,9 @@ class PlayerLoop {
     const int32_t src = p_.estimator_.get_state(state);
     if (src == CRVIOS_OK) {
       status_ = state.status;
-      if (rc >= 0 && (state.flags & CRVIOS_STATE_POSE_VALID) != 0 && p_.observer_ != nullptr)
+      // A diverged pose is not written to the trajectory: it is no estimate.
+      if (rc >= 0) divergence_ = detector_.check(state, event.t_ns, event.frame_index);
+      if (rc >= 0 && !divergence_ && (state.flags & CRVIOS_STATE_POSE_VALID) != 0 && p_.observer_ != nullptr)
         p_.observer_->on_pose(state);
     } else if (src == CRVIOS_NOT_READY) {
       status_ = CRVIOS_TRACKING_INITIALIZING;
@@ -363,6 +428,8 @@ class PlayerLoop {
   int64_t virtual_now_ns_ = 0;        ///< the time of the event being handled
   int64_t virtual_busy_ns_ = 0;       ///< the frame being handled keeps the estimator busy this long
   std::deque<int64_t> virtual_starts_;  ///< start times of accepted frames, pruned at each arrival
+  DivergenceDetector detector_;
+  std::optional<DivergenceEvent> divergence_;  ///< met by the frame being handled
   std::exception_ptr failure_;
 };
 

@@ -91,6 +91,17 @@ void check_and_set(Instance& instance, const PluginSection& section, const std::
 
 }  // namespace
 
+plugin_host::EstimatorInstance create_profile_estimator(const profile::Profile& profile,
+                                                        plugin_host::PluginRegistry& registry,
+                                                        const crvios_calibration& calibration) {
+  std::vector<Issue> issues;
+  plugin_host::EstimatorInstance estimator =
+      registry.create_estimator(profile.estimator.plugin, profile.estimator.config_json, calibration);
+  check_and_set(estimator, profile.estimator, profile.file.string(), issues);
+  if (!issues.empty()) throw PluginError(issues.front().str());
+  return estimator;
+}
+
 ProfilePlugins create_profile_plugins(const profile::Profile& profile, plugin_host::PluginRegistry& registry,
                                       const crvios_calibration& calibration, std::vector<Issue>& issues) {
   ProfilePlugins out;

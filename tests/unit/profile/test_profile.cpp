@@ -293,3 +293,31 @@ TEST_CASE("params are checked against the plugin's descriptors") {
   CHECK_THROWS_AS(crvios::profile::throw_if_any(issues), crvios::InputError);
   CHECK_NOTHROW(crvios::profile::throw_if_any({}));
 }
+
+TEST_CASE("the divergence section: defaults, values, and refusals with their JSON paths") {
+  Profile p;
+  REQUIRE(issues_of(R"({"name": "m", "estimator": {"plugin": "x"}})", &p).empty());
+  CHECK(p.divergence.enabled);
+  CHECK(p.divergence.action == crvios::profile::DivergenceAction::Stop);
+  CHECK(p.divergence.max_speed_mps == 50.0);
+  CHECK(p.divergence.max_position_sigma_m == 100.0);
+  CHECK(p.resolved()["divergence"]["action"] == "stop");
+
+  REQUIRE(issues_of(R"({"name": "m", "estimator": {"plugin": "x"},
+    "divergence": {"action": "reset", "max_speed_mps": 20, "step_tolerance_m": 0.5, "max_resets": 3}})",
+                    &p)
+              .empty());
+  CHECK(p.divergence.action == crvios::profile::DivergenceAction::Reset);
+  CHECK(p.divergence.max_speed_mps == 20.0);
+  CHECK(p.divergence.step_tolerance_m == 0.5);
+  CHECK(p.divergence.max_resets == 3);
+  CHECK(p.resolved()["divergence"]["max_resets"] == 3);
+
+  const auto issues = issues_of(R"({"name": "m", "estimator": {"plugin": "x"},
+    "divergence": {"action": "rest", "max_speed_mps": 0, "max_position_sigma": 5, "max_resets": -1}})");
+  CHECK(any_issue(issues, "/divergence/action", "did you mean 'reset'?"));
+  CHECK(any_issue(issues, "/divergence/max_speed_mps", "found number 0"));
+  CHECK(any_issue(issues, "/divergence/max_position_sigma", "max_position_sigma_m"));
+  CHECK(any_issue(issues, "/divergence/max_resets", "found number -1"));
+  CHECK(issues.size() == 4);
+}

@@ -38,6 +38,28 @@ struct PlayerSettings {
   PlayerClock clock = PlayerClock::Auto;  ///< realtime only
 };
 
+/// What the player does when the estimator's state diverges (see
+/// crvios/host/run/divergence.hpp for the criteria).
+enum class DivergenceAction { Stop, Reset };
+
+/// The "divergence" section: when the host calls an estimator's output
+/// diverged. The defaults flag only what no vehicle this host is meant for
+/// (a drone, a car, a hand-held rig) does: 50 m/s is above a racing drone's
+/// cruise and a motorway car; a position sigma of 100 m means the filter no
+/// longer knows where it is.
+struct DivergenceSettings {
+  bool enabled = true;
+  DivergenceAction action = DivergenceAction::Stop;
+  double max_speed_mps = 50.0;
+  /// Allowed on top of max_speed_mps * dt between two consecutive poses, so
+  /// that a filter's correction of a few decimetres at a high frame rate is
+  /// not taken for a jump.
+  double step_tolerance_m = 1.0;
+  double max_position_sigma_m = 100.0;
+  /// action reset: after this many resets the next divergence stops the run.
+  int max_resets = 10;
+};
+
 struct DatasetSettings {
   int cameras = 2;  ///< 1 (mono, cam0) or 2 (stereo)
 };
@@ -54,6 +76,7 @@ struct Profile {
   std::vector<PluginSection> policies;  ///< in composition order
   resources::ResourceSettings resources;
   PlayerSettings player;
+  DivergenceSettings divergence;
   DatasetSettings dataset;
   std::vector<std::filesystem::path> plugin_dirs;  ///< absolute (resolved against the profile's folder)
   OutputSettings output;

@@ -25,6 +25,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,7 @@
 #include "crvios/host/plugin_host/stage_times.hpp"
 #include "crvios/host/profile/profile.hpp"
 #include "crvios/host/resources/monitor.hpp"
+#include "crvios/host/run/divergence.hpp"
 
 namespace crvios::run {
 
@@ -117,6 +119,9 @@ class PlayerObserver {
   virtual void on_pose(const crvios_state& /*state*/) {}
   /// Non-fatal events: refused parameter changes, policy errors ...
   virtual void on_message(const std::string& /*message*/) {}
+  /// The state after a processed frame diverged (before that frame's
+  /// on_frame); `action` is "reset" or "stop", what the player does now.
+  virtual void on_divergence(const DivergenceEvent& /*event*/, const std::string& /*action*/) {}
 };
 
 struct PlayerConfig {
@@ -133,6 +138,14 @@ struct PlayerConfig {
   /// the run takes as long as an offline one. The monitor is polled at
   /// virtual time.
   bool virtual_clock = false;
+  /// When a processed frame's state diverges (divergence.hpp) and what then.
+  /// Stop: the frame is logged, the run ends there. Reset: the estimator
+  /// is replaced by make_estimator()'s fresh instance, given the current
+  /// parameter values and started; it sees the stream from the next event.
+  profile::DivergenceSettings divergence;
+  /// A new estimator as the profile makes it (created, profile parameters
+  /// set, not started). Needed for DivergenceAction::Reset.
+  std::function<plugin_host::EstimatorInstance()> make_estimator;
 };
 
 struct PlayerStats {
@@ -158,6 +171,11 @@ struct PlayerStats {
   double virtual_seconds = 0;
   double estimator_cpu_seconds = 0;  ///< estimator thread CPU time (IMU, frames, policies, observer)
   bool pinned = false;               ///< the estimator thread was pinned
+  /// Every divergence met, in stream order; the first one marks the run diverged.
+  std::vector<DivergenceEvent> divergences;
+  size_t estimator_resets = 0;
+  /// The run stopped at divergences.back(), before the end of the stream.
+  bool stopped_diverged = false;
 };
 
 class Player {
@@ -172,9 +190,10 @@ class Player {
   Player& operator=(const Player&) = delete;
 
   /// Starts the policies (their initial changes applied), starts the
-  /// estimator, and plays the whole source. Throws crvios::PluginError when
-  /// the estimator or a policy refuses to start; rethrows what the source or
-  /// the observer throws.
+  /// estimator, and plays the source to its end or to a divergence that
+  /// stops the run. Throws crvios::PluginError when the estimator or a
+  /// policy refuses to start (a reset's fresh estimator too); rethrows what
+  /// the source or the observer throws.
   PlayerStats run(SensorSource& source);
 
   /// Ids of the parameters logged per frame: the canonical ids the estimator

@@ -29,4 +29,11 @@ plugin_host::PluginRegistry make_registry(const profile::Profile& profile);
 ProfilePlugins create_profile_plugins(const profile::Profile& profile, plugin_host::PluginRegistry& registry,
                                       const crvios_calibration& calibration, std::vector<profile::Issue>& issues);
 
+/// Another instance of the profile's estimator (created, params set, not
+/// started), as create_profile_plugins made the first: for a reset. Throws
+/// crvios::PluginError when the plugin refuses (it accepted the same before).
+plugin_host::EstimatorInstance create_profile_estimator(const profile::Profile& profile,
+                                                        plugin_host::PluginRegistry& registry,
+                                                        const crvios_calibration& calibration);
+
 }  // namespace crvios::run

@@ -1,5 +1,6 @@
 // The crvios executable: parses the command line and runs one subcommand.
 #include <algorithm>
+#include <csignal>
 #include <exception>
 #include <iostream>
 
@@ -14,6 +15,10 @@ std::vector<CommandRegistration>& commands() {
 }  // namespace crvios::cli
 
 int main(int argc, char** argv) {
+  // Past a file size limit (ulimit -f) the default SIGXFSZ kills the process
+  // mid-line; ignored, the write fails with EFBIG and the run stops cleanly
+  // as on a full disk.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"crvios: resource-aware visual-inertial odometry host"};
   app.require_subcommand(1);
   auto& registered = crvios::cli::commands();

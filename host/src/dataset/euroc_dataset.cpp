@@ -99,6 +99,10 @@ struct EurocDataset::Impl {
   void read_calibration(const fs::path& dir);
   void build_frames(const fs::path& dir);
   void read_imu(const fs::path& dir);
+  void drop_implausible_imu(const std::string& csv, std::vector<ImuSample>& all, std::vector<long>& lines);
+  void warn_saturated_imu(const std::string& csv, const std::vector<ImuSample>& all, const std::vector<long>& lines);
+  /// Frames before the first or after the last IMU sample: counted, logged, not streamed.
+  void drop_frames_outside(const std::string& csv, int64_t first_imu, int64_t last_imu);
   bool load(FrameEntry& entry, Frame& frame, std::string* error);
 };
 
@@ -158,13 +162,27 @@ void EurocDataset::Impl::build_frames(const fs::path& dir) {
         present = false;
         continue;
       }
-      // A wrong size is a wrong calibration or a wrong folder, not damage:
-      // caught here, before a run starts.
+      // A wrong size or depth is a wrong calibration or a wrong folder, not
+      // damage: caught here, before a run starts.
       const CameraCalibration& cal = calibration.cameras[k];
-      if (const auto size = detail::read_png_size(png.string()); size && (size->width != cal.width || size->height != cal.height))
+      const auto header = detail::read_png_header(png.string());
+      if (!header) continue;
+      if (header->width != cal.width || header->height != cal.height)
         throw InputError::at(png.string(), 0,
-                             "image is " + size_text(size->width, size->height) + " but cam" + std::to_string(k) +
-                                 "/sensor.yaml gives resolution " + size_text(cal.width, cal.height));
+                             "image is " + size_text(header->width, header->height) + " but cam" + std::to_string(k) +
+                                 "/sensor.yaml gives resolution " + size_text(cal.width, cal.height) +
+                                 " (listed at " + f.sources.back() + ")");
+      // Decoding to 8 bits would divide by 256: a 10- or 12-bit camera's
+      // frames would come out nearly black, with nothing said.
+      if (header->bit_depth == 16)
+        throw InputError::at(png.string(), 0,
+                             "16-bit PNG (listed at " + f.sources.back() +
+                                 "); the estimators take 8-bit grey images: convert the sequence to 8 bits, "
+                                 "scaling by the camera's real bit depth");
+      if (header->colour_type != 0 && ++skips.colour_images <= 10)
+        warnings.push_back(f.sources.back() + ": image " + png.string() +
+                           " is in colour (PNG colour type " + std::to_string(header->colour_type) +
+                           "); decoded to grey");
     }
     if (present) {
       frame_times.push_back(f.t_ns);
@@ -179,23 +197,16 @@ void EurocDataset::Impl::build_frames(const fs::path& dir) {
 void EurocDataset::Impl::read_imu(const fs::path& dir) {
   const fs::path csv = dir / "imu0" / "data.csv";
   require_file(csv, "the IMU samples: #timestamp [ns],w_x,w_y,w_z [rad/s],a_x,a_y,a_z [m/s^2]");
-  std::vector<ImuSample> all = detail::read_imu_csv(csv.string());
+  std::vector<long> lines;
+  std::vector<ImuSample> all = detail::read_imu_csv(csv.string(), &lines);
   imu_in_file = all.size();
   if (all.empty()) throw InputError::at(csv.string(), 0, "lists no IMU sample");
+  drop_implausible_imu(csv.string(), all, lines);
+  if (all.empty()) throw InputError::at(csv.string(), 0, "no plausible IMU sample (see the rows listed in log.txt)");
+  warn_saturated_imu(csv.string(), all, lines);
+  drop_frames_outside(csv.string(), all.front().t_ns, all.back().t_ns);
 
   const int64_t first_frame = frames.front().t_ns, last_frame = frames.back().t_ns;
-  const size_t before = static_cast<size_t>(std::count_if(frames.begin(), frames.end(), [&](const FrameEntry& f) {
-    return f.t_ns < all.front().t_ns;
-  }));
-  const size_t after = static_cast<size_t>(std::count_if(frames.begin(), frames.end(), [&](const FrameEntry& f) {
-    return f.t_ns > all.back().t_ns;
-  }));
-  if (before > 0)
-    warnings.push_back(csv.string() + ": " + std::to_string(before) + " frames lie before the first IMU sample (" +
-                       std::to_string(all.front().t_ns) + " ns); they have no inertial data before them");
-  if (after > 0)
-    warnings.push_back(csv.string() + ": " + std::to_string(after) + " frames lie after the last IMU sample (" +
-                       std::to_string(all.back().t_ns) + " ns); they have no inertial data up to them");
 
   auto begin = all.begin();
   if (options.imu_lead_s >= 0 && options.imu_lead_s < 1e6) {
@@ -220,6 +231,87 @@ void EurocDataset::Impl::read_imu(const fs::path& dir) {
                          std::to_string(calibration.imu.rate_hz) + ")");
   }
   if (gaps > 10) warnings.push_back(csv.string() + ": " + std::to_string(gaps - 10) + " more IMU gaps not listed");
+  skips.imu_gaps = gaps;
+}
+
+void EurocDataset::Impl::drop_implausible_imu(const std::string& csv, std::vector<ImuSample>& all,
+                                              std::vector<long>& lines) {
+  size_t kept = 0;
+  for (size_t k = 0; k < all.size(); ++k) {
+    const bool plausible = all[k].gyro_i.cwiseAbs().maxCoeff() <= kMaxGyroRadPerS &&
+                           all[k].accel_i.cwiseAbs().maxCoeff() <= kMaxAccelMPerS2;
+    if (!plausible) {
+      if (++skips.imu_implausible <= 10)
+        warnings.push_back(where(csv, lines[k]) + ": IMU sample at " + std::to_string(all[k].t_ns) +
+                           " ns has a component beyond what an IMU measures (|w| <= " +
+                           std::to_string(static_cast<int>(kMaxGyroRadPerS)) + " rad/s, |a| <= " +
+                           std::to_string(static_cast<int>(kMaxAccelMPerS2)) + " m/s^2); sample skipped");
+      continue;
+    }
+    all[kept] = all[k];
+    lines[kept] = lines[k];
+    ++kept;
+  }
+  if (skips.imu_implausible > 10)
+    warnings.push_back(csv + ": " + std::to_string(skips.imu_implausible - 10) + " more implausible IMU samples skipped");
+  all.resize(kept);
+  lines.resize(kept);
+}
+
+void EurocDataset::Impl::warn_saturated_imu(const std::string& csv, const std::vector<ImuSample>& all,
+                                            const std::vector<long>& lines) {
+  // A clipped axis sits at exactly its range for many samples in a row;
+  // noise makes that improbable for a true reading. Only magnitudes no
+  // vehicle at rest shows count (quantized data repeats small values).
+  constexpr size_t kMinRun = 5;
+  const char* const kAxis[6] = {"gyro x", "gyro y", "gyro z", "accel x", "accel y", "accel z"};
+  auto value = [&](size_t k, int axis) { return axis < 3 ? all[k].gyro_i[axis] : all[k].accel_i[axis - 3]; };
+  std::vector<bool> saturated(all.size(), false);
+  for (int axis = 0; axis < 6; ++axis) {
+    double peak = 0;
+    for (size_t k = 0; k < all.size(); ++k) peak = std::max(peak, std::abs(value(k, axis)));
+    if (peak < (axis < 3 ? 2.0 : 19.6)) continue;
+    for (size_t k = 0; k < all.size();) {
+      size_t end = k;
+      while (end < all.size() && std::abs(value(end, axis)) == peak) ++end;
+      if (end - k >= kMinRun) {
+        for (size_t i = k; i < end; ++i) saturated[i] = true;
+        warnings.push_back(csv + ":" + std::to_string(lines[k]) + "-" + std::to_string(lines[end - 1]) + ": " +
+                           kAxis[axis] + " stays at its largest magnitude " + std::to_string(peak) + " for " +
+                           std::to_string(end - k) + " samples: the IMU saturated (clipped at its range); the "
+                           "estimate over this span is unreliable");
+      }
+      k = std::max(end, k + 1);
+    }
+  }
+  skips.imu_saturated = static_cast<size_t>(std::count(saturated.begin(), saturated.end(), true));
+}
+
+void EurocDataset::Impl::drop_frames_outside(const std::string& csv, int64_t first_imu, int64_t last_imu) {
+  std::vector<FrameEntry> inside;
+  for (FrameEntry& f : frames) {
+    if (f.t_ns >= first_imu && f.t_ns <= last_imu) {
+      inside.push_back(std::move(f));
+      continue;
+    }
+    if (++skips.frames_outside_imu <= 10)
+      warnings.push_back(f.sources.front() + ": frame " + std::to_string(f.t_ns) + " lies " +
+                         (f.t_ns < first_imu ? "before the first" : "after the last") + " IMU sample of " + csv +
+                         " (" + std::to_string(first_imu) + ".." + std::to_string(last_imu) +
+                         " ns): no inertial data reaches it; frame skipped");
+  }
+  if (skips.frames_outside_imu > 10)
+    warnings.push_back(csv + ": " + std::to_string(skips.frames_outside_imu - 10) +
+                       " more frames outside the IMU's time span skipped");
+  if (inside.empty())
+    throw InputError::at(csv, 0,
+                         "no frame lies within the IMU samples' time span (" + std::to_string(first_imu) + ".." +
+                             std::to_string(last_imu) + " ns; the frames span " + std::to_string(frames.front().t_ns) + ".." +
+                             std::to_string(frames.back().t_ns) + " ns from " + frames.front().sources.front() +
+                             "): the camera and IMU clocks disagree");
+  frames = std::move(inside);
+  frame_times.clear();
+  for (const FrameEntry& f : frames) frame_times.push_back(f.t_ns);
 }
 
 bool EurocDataset::Impl::load(FrameEntry& entry, Frame& frame, std::string* error) {

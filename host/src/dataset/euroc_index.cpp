@@ -44,7 +44,7 @@ std::vector<CameraEntry> read_camera_csv(const std::string& path) {
   return out;
 }
 
-std::vector<ImuSample> read_imu_csv(const std::string& path) {
+std::vector<ImuSample> read_imu_csv(const std::string& path, std::vector<long>* lines) {
   static const char* const kColumns[7] = {"timestamp [ns]",     "w_RS_S_x [rad s^-1]", "w_RS_S_y [rad s^-1]",
                                           "w_RS_S_z [rad s^-1]", "a_RS_S_x [m s^-2]",   "a_RS_S_y [m s^-2]",
                                           "a_RS_S_z [m s^-2]"};
@@ -61,6 +61,7 @@ std::vector<ImuSample> read_imu_csv(const std::string& path) {
       s.accel_i[k] = csv.real_at(static_cast<size_t>(4 + k), kColumns[4 + k]);
     }
     out.push_back(s);
+    if (lines != nullptr) lines->push_back(csv.line());
   }
   return out;
 }

@@ -19,7 +19,7 @@ struct CameraEntry {
 std::vector<CameraEntry> read_camera_csv(const std::string& path);
 
 /// Rows "t_ns,wx,wy,wz,ax,ay,az", strictly increasing in time, all finite.
-/// Throws InputError.
-std::vector<ImuSample> read_imu_csv(const std::string& path);
+/// Throws InputError. `lines`, when given, gets each sample's line in the file.
+std::vector<ImuSample> read_imu_csv(const std::string& path, std::vector<long>* lines = nullptr);
 
 }  // namespace crvios::dataset::detail

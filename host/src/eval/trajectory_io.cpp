@@ -3,9 +3,11 @@
 
 #include "crvios/host/error.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cinttypes>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -257,10 +259,22 @@ TumWriter::~TumWriter() {
 
 void TumWriter::write(const StampedPose& pose) { write(pose.t_ns, pose.p, pose.q); }
 
+std::string format_tum_line(int64_t t_ns, const Eigen::Vector3d& p_w_b, const Eigen::Quaterniond& q_w_b) {
+  // %.9f of a diverged estimate (1e300 m) is 300 digits: size it, do not truncate.
+  const std::string t = format_tum_time(t_ns);
+  const auto print = [&](char* buffer, size_t size) {
+    return std::snprintf(buffer, size, "%s %.9f %.9f %.9f %.9f %.9f %.9f %.9f", t.c_str(), p_w_b.x(), p_w_b.y(),
+                         p_w_b.z(), q_w_b.x(), q_w_b.y(), q_w_b.z(), q_w_b.w());
+  };
+  std::string line(static_cast<size_t>(std::max(print(nullptr, 0), 0)) + 1, '\0');
+  print(line.data(), line.size());
+  line.pop_back();
+  return line;
+}
+
 void TumWriter::write(int64_t t_ns, const Eigen::Vector3d& p_w_b, const Eigen::Quaterniond& q_w_b) {
-  const int n = std::fprintf(file_, "%s %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", format_tum_time(t_ns).c_str(),
-                             p_w_b.x(), p_w_b.y(), p_w_b.z(), q_w_b.x(), q_w_b.y(), q_w_b.z(), q_w_b.w());
-  if (n < 0 || std::fflush(file_) != 0)
+  const std::string line = format_tum_line(t_ns, p_w_b, q_w_b) + "\n";
+  if (std::fputs(line.c_str(), file_) < 0 || std::fflush(file_) != 0)
     throw std::runtime_error(path_ + ": cannot write trajectory: " + std::strerror(errno));
   ++count_;
 }

@@ -33,6 +33,10 @@ fs::path default_run_dir(const std::string& profile_name) {
 
 namespace {
 
+json divergence_json(const DivergenceEvent& e) {
+  return json{{"t_ns", e.t_ns}, {"frame_index", e.frame_index}, {"criterion", e.criterion}, {"reason", e.reason}};
+}
+
 /// Counts, progress and the periodic partial summary, around the run log.
 class RunObserver : public PlayerObserver {
  public:
@@ -48,6 +52,9 @@ class RunObserver : public PlayerObserver {
 
   void on_start(const std::vector<std::string>& ids) override {
     log_.on_start(ids);
+    // There is a summary from the start: a disk that fills before the first
+    // periodic write still leaves one saying the run did not complete.
+    write_file_atomically(summary_path_, partial().dump(2) + "\n");
     if (also_ != nullptr) also_->on_start(ids);
   }
   void on_stages(const std::vector<std::string>& names) override {
@@ -60,6 +67,14 @@ class RunObserver : public PlayerObserver {
   void on_message(const std::string& m) override {
     log_.on_message(m);
     if (also_ != nullptr) also_->on_message(m);
+  }
+  void on_divergence(const DivergenceEvent& event, const std::string& action) override {
+    if (!diverged_) {
+      diverged_ = true;
+      first_divergence_ = event;
+    }
+    if (action == "reset") ++resets_;
+    if (also_ != nullptr) also_->on_divergence(event, action);
   }
   void on_frame(const FrameRecord& r) override {
     log_.on_frame(r);
@@ -75,16 +90,27 @@ class RunObserver : public PlayerObserver {
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last_write_).count() >= period_) {
       last_write_ = now;
-      json partial = base_;
-      partial["complete"] = false;
-      partial["frames_total"] = frames_;
-      partial["frames_processed"] = processed_;
-      partial["frames_dropped_policy"] = dropped_;
-      partial["frames_lost_lag"] = lost_;
-      partial["frames_failed"] = failed_;
-      partial["last_t_ns"] = r.t_ns;
-      write_file_atomically(summary_path_, partial.dump(2) + "\n");
+      last_t_ns_ = r.t_ns;
+      write_file_atomically(summary_path_, partial().dump(2) + "\n");
     }
+    last_t_ns_ = r.t_ns;
+  }
+
+  /// The summary as far as the run got (frames counted by this observer).
+  json partial() const {
+    json out = base_;
+    out["complete"] = false;
+    out["status"] = "running";
+    out["frames_total"] = frames_;
+    out["frames_processed"] = processed_;
+    out["frames_dropped_policy"] = dropped_;
+    out["frames_lost_lag"] = lost_;
+    out["frames_failed"] = failed_;
+    out["last_t_ns"] = last_t_ns_;
+    out["diverged"] = diverged_;
+    if (diverged_) out["divergence"] = divergence_json(first_divergence_);
+    out["estimator_resets"] = resets_;
+    return out;
   }
 
  private:
@@ -95,7 +121,10 @@ class RunObserver : public PlayerObserver {
   json base_;
   double period_;
   std::chrono::steady_clock::time_point last_write_;
-  size_t frames_ = 0, processed_ = 0, dropped_ = 0, lost_ = 0, failed_ = 0;
+  size_t frames_ = 0, processed_ = 0, dropped_ = 0, lost_ = 0, failed_ = 0, resets_ = 0;
+  int64_t last_t_ns_ = 0;
+  bool diverged_ = false;
+  DivergenceEvent first_divergence_;
 };
 
 json ate_json(const fs::path& gt_path, const fs::path& est_path) {
@@ -176,11 +205,33 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   config.queue_size = profile.player.queue_size;
   config.frame_rate_hz = data.camera_rate_hz();
   config.virtual_clock = virtual_clock;
+  config.divergence = profile.divergence;
+  config.make_estimator = [&] { return create_profile_estimator(profile, registry, calibration); };
   Player player(plugins.estimator, plugins.policies, monitor.get(), config, &observer);
 
   const int64_t cpu_start = process_cpu_ns();
   detail::EurocSource source(data);
-  result.stats = player.run(source);
+  try {
+    result.stats = player.run(source);
+  } catch (const OutputError& e) {
+    // The files hold every line written before (LineFile cuts a partial one
+    // off). Say so where it can still be said; a summary that cannot be
+    // written leaves the previous partial one in place.
+    progress.finish();
+    json stopped = observer.partial();
+    stopped["status"] = "stopped_output_error";
+    stopped["error"] = e.what();
+    try {
+      write_file_atomically(result.out_dir / "summary.json", stopped.dump(2) + "\n");
+    } catch (const OutputError&) {
+    }
+    try {
+      log.on_message(std::string("run stopped: ") + e.what());
+    } catch (const OutputError&) {
+    }
+    throw OutputError(std::string(e.what()) + "; the run stopped after " + std::to_string(stopped["frames_total"].get<size_t>()) +
+                      " frames; the outputs in " + result.out_dir.string() + " hold everything written before");
+  }
   const double cpu_seconds = static_cast<double>(process_cpu_ns() - cpu_start) * 1e-9;
   progress.finish();
   for (size_t i = warnings_before; i < data.warnings().size(); ++i) log.on_message("dataset: " + data.warnings()[i]);
@@ -188,7 +239,19 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   const PlayerStats& s = result.stats;
   const dataset::SkipCounts& skips = data.skips();
   const double sequence_seconds = static_cast<double>(s.last_t_ns - s.first_t_ns) * 1e-9;
-  summary["complete"] = true;
+  summary["complete"] = !s.stopped_diverged;
+  summary["status"] = s.stopped_diverged ? "stopped_diverged" : "completed";
+  summary["diverged"] = !s.divergences.empty();
+  if (!s.divergences.empty()) {
+    summary["divergence"] = divergence_json(s.divergences.front());
+    summary["divergence"]["action"] = profile.divergence.action == profile::DivergenceAction::Reset ? "reset" : "stop";
+  }
+  summary["divergences"] = json::array();
+  // Bounded: an estimator reset on every frame must not bloat the summary.
+  for (size_t i = 0; i < s.divergences.size() && i < 100; ++i)
+    summary["divergences"].push_back(divergence_json(s.divergences[i]));
+  summary["divergence_count"] = s.divergences.size();
+  summary["estimator_resets"] = s.estimator_resets;
   summary["frames_total"] = s.frames_total;
   summary["frames_processed"] = s.frames_processed;
   summary["frames_dropped_policy"] = s.frames_dropped_policy;
@@ -196,9 +259,15 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["frames_failed"] = s.frames_failed;
   // Each frame is counted once: a frame whose images cannot be decoded
   // reached the player (decoding is deferred to it) and is one of
-  // frames_failed; frames_skipped_dataset are the frames that never reached it.
-  summary["frames_skipped_dataset"] = skips.unpaired_frames;
+  // frames_failed; frames_skipped_dataset are the frames that never reached
+  // it (unpaired, or outside the IMU's time span).
+  summary["frames_skipped_dataset"] = skips.unpaired_frames + skips.frames_outside_imu;
+  summary["frames_outside_imu"] = skips.frames_outside_imu;
   summary["frames_images_unreadable"] = skips.unreadable_images + skips.missing_images;
+  summary["images_colour_converted"] = skips.colour_images;
+  summary["imu_samples_implausible"] = skips.imu_implausible;
+  summary["imu_samples_saturated"] = skips.imu_saturated;
+  summary["imu_gaps"] = skips.imu_gaps;
   summary["drops_refused_initializing"] = s.drops_refused_initializing;
   summary["imu_samples"] = s.imu_samples;
   summary["imu_refused"] = s.imu_refused;

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <stdexcept>
 
+#include <unistd.h>
+
 #include "crvios/host/error.hpp"
 #include "crvios/host/number_text.hpp"
 
@@ -48,12 +50,25 @@ LineFile::~LineFile() {
 
 void LineFile::write_line(const std::string& line) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (std::fputs(line.c_str(), file_) < 0 || std::fputc('\n', file_) == EOF || std::fflush(file_) != 0)
-    throw std::runtime_error(path_.string() + ": write failed (" + std::strerror(errno) + ")");
+  if (!failure_.empty()) throw OutputError(failure_);
+  if (std::fputs(line.c_str(), file_) >= 0 && std::fputc('\n', file_) != EOF && std::fflush(file_) == 0) {
+    whole_bytes_ = std::ftell(file_);
+    ++lines_;
+    return;
+  }
+  failure_ = path_.string() + ": write failed (" + std::strerror(errno) + ") after " + std::to_string(lines_) +
+             " complete lines";
+  // Part of the line may have reached the file, and stdio may still hold
+  // the rest: drop the buffer, then cut the file back to its last whole line.
+  std::fclose(file_);
+  file_ = nullptr;
+  if (::truncate(path_.c_str(), whole_bytes_) != 0)
+    failure_ += "; could not cut the partial line off (" + std::string(std::strerror(errno)) + ")";
+  throw OutputError(failure_);
 }
 
 RunLog::RunLog(const fs::path& dir)
-    : frames_(dir / "frames.csv"), trajectory_((dir / "trajectory.tum").string()), log_(dir / "log.txt") {}
+    : frames_(dir / "frames.csv"), trajectory_(dir / "trajectory.tum"), log_(dir / "log.txt") {}
 
 void RunLog::on_start(const std::vector<std::string>& logged_params) {
   std::string header;
@@ -107,7 +122,7 @@ void RunLog::on_pose(const crvios_state& state) {
     return;
   }
   q.normalize();
-  trajectory_.write(state.t_ns, p, q);
+  trajectory_.write_line(eval::format_tum_line(state.t_ns, p, q));
 }
 
 void RunLog::on_message(const std::string& message) {
@@ -119,12 +134,20 @@ void write_file_atomically(const fs::path& path, const std::string& content) {
   const fs::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot create (" + std::strerror(errno) + ")");
+    if (!out) throw OutputError(tmp.string() + ": cannot create (" + std::strerror(errno) + ")");
     out << content;
     out.flush();
-    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+    if (!out) {
+      const std::string why = std::strerror(errno);
+      out.close();
+      std::error_code ec;
+      fs::remove(tmp, ec);  // the previous version of `path` stays as it was
+      throw OutputError(tmp.string() + ": write failed (" + why + "); " + path.string() + " left as it was");
+    }
   }
-  fs::rename(tmp, path);
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw OutputError(path.string() + ": cannot replace (" + ec.message() + ")");
 }
 
 }  // namespace crvios::run

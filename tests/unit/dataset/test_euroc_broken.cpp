@@ -226,6 +226,8 @@ TEST_CASE("an image of the wrong size is an error naming the file") {
   CHECK(contains(msg, s.png(1, 2)));
   CHECK(contains(msg, "32x24"));
   CHECK(contains(msg, "64x48"));
+  CHECK(contains(msg, "(listed at "));
+  CHECK(contains(msg, "cam1/data.csv:4)"));
 }
 
 TEST_CASE("bad sensor.yaml: file, line and key") {
@@ -279,16 +281,120 @@ TEST_CASE("bad sensor.yaml: file, line and key") {
   }
 }
 
-TEST_CASE("frames outside the IMU time range are warned about") {
+TEST_CASE("frames outside the IMU time span are counted, logged skips; none inside is an error") {
   t::TestSet s = t::make_test_set("imu_short", 8);
   auto lines = t::read_lines(s.imu_csv());
-  lines.resize(lines.size() - 25);  // IMU ends ~125 ms before the last frame
+  // The IMU starts after frame 0 and ends ~125 ms before the last frame.
+  lines.erase(lines.begin() + 1, lines.begin() + 3);
+  lines.resize(lines.size() - 25);
   t::write_lines(s.imu_csv(), lines);
   EurocDataset d = EurocDataset::open(s.root);
-  CHECK(d.frame_count() == 8);
+  CHECK(d.frame_count() == 4);
+  CHECK(d.skips().frames_outside_imu == 4);
+  REQUIRE(d.warnings().size() == 4);
+  CHECK(contains(d.warnings()[0], "cam0/data.csv:2: frame " + std::to_string(t::kT0) + " lies before the first IMU"));
+  CHECK(contains(d.warnings()[3], "cam0/data.csv:9:"));
+  CHECK(contains(d.warnings()[3], "after the last IMU sample"));
+  CHECK(d.frame_times_ns().front() == t::kT0 + t::kFramePeriod);
+  CHECK(t::count_frames(t::stream_all(d)) == 4);
+
+  // Camera clock 100 s ahead of the IMU's: not one frame can be used.
+  for (int k = 0; k < 2; ++k) {
+    auto cam = t::read_lines(s.cam_csv(k));
+    for (size_t i = 1; i < cam.size(); ++i)
+      cam[i] = std::to_string(std::stoll(cam[i].substr(0, cam[i].find(','))) + 100'000'000'000) +
+               cam[i].substr(cam[i].find(','));
+    t::write_lines(s.cam_csv(k), cam);
+  }
+  const std::string msg = t::input_error([&] { EurocDataset::open(s.root); });
+  CHECK(contains(msg, "imu0/data.csv: no frame lies within the IMU samples' time span"));
+  CHECK(contains(msg, "cam0/data.csv:2"));
+}
+
+TEST_CASE("IMU rows beyond any IMU's range are skipped with their line; a clipped axis is warned about") {
+  SUBCASE("implausible values") {
+    t::TestSet s = t::make_test_set("imu_absurd");
+    const auto lines = t::read_lines(s.imu_csv());
+    std::string row = lines.at(10);
+    row = row.substr(0, row.rfind(',')) + ",1e300";
+    t::replace_line(s.imu_csv(), 11, row);
+    EurocDataset d = EurocDataset::open(s.root);
+    CHECK(d.skips().imu_implausible == 1);
+    CHECK(d.imu_count() == static_cast<size_t>(s.imu - 1));
+    REQUIRE(d.warnings().size() == 1);
+    CHECK(contains(d.warnings()[0], "imu0/data.csv:11: IMU sample at"));
+    CHECK(contains(d.warnings()[0], "sample skipped"));
+    for (const Event& e : t::stream_all(d))
+      if (e.kind == Event::Kind::Imu) CHECK(e.imu.accel_i.cwiseAbs().maxCoeff() < 100);
+  }
+  SUBCASE("saturated gyro") {
+    t::TestSet s = t::make_test_set("imu_saturated");
+    auto lines = t::read_lines(s.imu_csv());
+    for (size_t i = 5; i < 12; ++i) {
+      const size_t c1 = lines[i].find(','), c2 = lines[i].find(',', c1 + 1);
+      lines[i] = lines[i].substr(0, c1) + ",34.9066" + lines[i].substr(c2);
+    }
+    t::write_lines(s.imu_csv(), lines);
+    EurocDataset d = EurocDataset::open(s.root);
+    CHECK(d.skips().imu_saturated == 7);
+    CHECK(d.imu_count() == static_cast<size_t>(s.imu));  // kept: the readings are real, only clipped
+    REQUIRE(d.warnings().size() == 1);
+    CHECK(contains(d.warnings()[0], "imu0/data.csv:6-12: gyro x stays at its largest magnitude 34.9066"));
+  }
+  SUBCASE("a large but unclipped reading is no saturation") {
+    t::TestSet s = t::make_test_set("imu_peak");
+    auto lines = t::read_lines(s.imu_csv());
+    const size_t c1 = lines[5].find(','), c2 = lines[5].find(',', c1 + 1);
+    lines[5] = lines[5].substr(0, c1) + ",34.9066" + lines[5].substr(c2);
+    t::write_lines(s.imu_csv(), lines);
+    EurocDataset d = EurocDataset::open(s.root);
+    CHECK(d.skips().imu_saturated == 0);
+    CHECK(d.warnings().empty());
+  }
+}
+
+TEST_CASE("IMU gaps are counted") {
+  t::TestSet s = t::make_test_set("imu_gap", 20);
+  auto lines = t::read_lines(s.imu_csv());
+  lines.erase(lines.begin() + 50, lines.begin() + 150);  // 0.5 s
+  t::write_lines(s.imu_csv(), lines);
+  EurocDataset d = EurocDataset::open(s.root);
+  CHECK(d.skips().imu_gaps == 1);
   REQUIRE(d.warnings().size() == 1);
-  CHECK(contains(d.warnings()[0], "3 frames lie after the last IMU sample"));
-  CHECK(d.skips().unpaired_frames + d.skips().missing_images + d.skips().unreadable_images == 0);
+  CHECK(contains(d.warnings()[0], "gap of 505"));
+}
+
+TEST_CASE("a 16-bit PNG is an error naming the file and its index line; a colour PNG is decoded to grey") {
+  SUBCASE("16-bit") {
+    t::TestSet s = t::make_test_set("png16");
+    cv::Mat deep;
+    t::test_image(64, 48, 3).convertTo(deep, CV_16UC1, 16.0);  // a 12-bit camera's range
+    cv::imwrite(s.png(0, 3), deep);
+    const std::string msg = t::input_error([&] { EurocDataset::open(s.root); });
+    CHECK(contains(msg, s.png(0, 3)));
+    CHECK(contains(msg, "16-bit PNG (listed at "));
+    CHECK(contains(msg, "cam0/data.csv:5)"));
+  }
+  SUBCASE("colour") {
+    t::TestSet s = t::make_test_set("png_colour");
+    cv::Mat colour;
+    cv::Mat planes[3] = {t::test_image(64, 48, 3), t::test_image(64, 48, 3), t::test_image(64, 48, 3)};
+    cv::merge(planes, 3, colour);
+    cv::imwrite(s.png(1, 3), colour);
+    EurocDataset d = EurocDataset::open(s.root);
+    CHECK(d.skips().colour_images == 1);
+    REQUIRE(d.warnings().size() == 1);
+    CHECK(contains(d.warnings()[0], "cam1/data.csv:5: image"));
+    CHECK(contains(d.warnings()[0], "decoded to grey"));
+    const auto events = t::stream_all(d);
+    CHECK(t::count_frames(events) == static_cast<size_t>(s.frames));
+    for (const Event& e : events)
+      if (e.kind == Event::Kind::Frame) {
+        CHECK(e.frame.images[1].type() == CV_8UC1);
+        if (e.frame.t_ns == t::kT0 + 3 * t::kFramePeriod)
+          CHECK(cv::norm(e.frame.images[1], t::test_image(64, 48, 3), cv::NORM_INF) <= 1.0);
+      }
+  }
 }
 
 TEST_CASE("empty indexes are errors") {

@@ -20,6 +20,13 @@ class InputError : public std::runtime_error {
   }
 };
 
+/// An output file could not be written (disk full, file size limit): the
+/// run stops; what was written before stays whole.
+class OutputError : public std::runtime_error {
+ public:
+  explicit OutputError(const std::string& message) : std::runtime_error(message) {}
+};
+
 /// An error of a plugin (refused to load, failed a call).
 class PluginError : public std::runtime_error {
  public:

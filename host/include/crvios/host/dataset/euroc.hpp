@@ -83,7 +83,24 @@ struct SkipCounts {
   size_t unpaired_frames = 0;    ///< a cam0 or cam1 entry without partner
   size_t unreadable_images = 0;  ///< PNG present but not decodable
   size_t missing_images = 0;     ///< PNG listed in data.csv but absent
+  /// Frames before the first or after the last IMU sample: an estimator has
+  /// no inertial data to propagate to them; not streamed.
+  size_t frames_outside_imu = 0;
+  /// IMU rows with a component no IMU measures (|w| > kMaxGyro or
+  /// |a| > kMaxAccel): a corrupt row, not streamed.
+  size_t imu_implausible = 0;
+  /// IMU samples in runs that sit at an axis's largest magnitude (clipped at
+  /// the sensor's range): streamed, warned about.
+  size_t imu_saturated = 0;
+  size_t imu_gaps = 0;  ///< intervals longer than 4 sample periods (warned about)
+  /// PNGs in colour (or grey with alpha, or palette): decoded to grey.
+  size_t colour_images = 0;
 };
+
+/// Beyond these an IMU row is not a measurement: MEMS gyros end at
+/// 4000 deg/s (70 rad/s) and high-g accelerometers at a few hundred g.
+inline constexpr double kMaxGyroRadPerS = 1000.0;
+inline constexpr double kMaxAccelMPerS2 = 10000.0;
 
 /// Only the calibration of a EuRoC folder (root or mav0): the sensor.yaml
 /// files of cam0 (and cam1 when cameras == 2) and imu0; no data files are

@@ -63,6 +63,9 @@ std::string format_tum_time(int64_t t_ns);
 
 /// Writes one pose per line in TUM format and flushes after each, so that a
 /// killed run leaves a readable file. Not thread-safe.
+/// One TUM line "t x y z qx qy qz qw" (no newline), as TumWriter writes it.
+std::string format_tum_line(int64_t t_ns, const Eigen::Vector3d& p_w_b, const Eigen::Quaterniond& q_w_b);
+
 class TumWriter {
  public:
   /// Creates/truncates `path`; throws InputError if it cannot be opened.

@@ -25,21 +25,28 @@ const std::vector<std::string>& frame_log_leading_columns();
 /// The columns after the parameter columns.
 const std::vector<std::string>& frame_log_trailing_columns();
 
-/// A line-flushed text file (created/truncated). Thread-safe.
+/// A line-flushed text file (created/truncated). Thread-safe. A line that
+/// cannot be written whole (disk full, file size limit) is cut off again, so
+/// that the file always ends with the last complete line.
 class LineFile {
  public:
   explicit LineFile(const std::filesystem::path& path);
   ~LineFile();
   LineFile(const LineFile&) = delete;
   LineFile& operator=(const LineFile&) = delete;
-  /// Writes `line` and a newline, then flushes. Throws std::runtime_error on a write failure.
+  /// Writes `line` and a newline, then flushes. Throws crvios::OutputError
+  /// on a write failure, and on every write after one.
   void write_line(const std::string& line);
   const std::filesystem::path& path() const { return path_; }
+  size_t lines() const { return lines_; }
 
  private:
   std::filesystem::path path_;
   std::FILE* file_ = nullptr;
   std::mutex mutex_;
+  long whole_bytes_ = 0;  ///< the file's length up to its last complete line
+  size_t lines_ = 0;
+  std::string failure_;   ///< set by the first failed write
 };
 
 /// Writes frames.csv, trajectory.tum and log.txt of a run folder.
@@ -56,12 +63,12 @@ class RunLog : public PlayerObserver {
   /// The frames.csv row of a record (no newline), for tests.
   static std::string format_row(const FrameRecord& record);
 
-  size_t poses_written() const { return trajectory_.count(); }
+  size_t poses_written() const { return trajectory_.lines(); }
   size_t messages() const { return messages_; }
 
  private:
   LineFile frames_;
-  eval::TumWriter trajectory_;
+  LineFile trajectory_;
   LineFile log_;
   size_t messages_ = 0;
   bool header_written_ = false;

@@ -82,7 +82,8 @@ std::function<int()> add_sim_command(CLI::App& app) {
                 "Write the rendered calibration exactly (default: with realistic Kalibr-size errors; none with --clean)");
   cmd->add_option("--calib-error-focal-px", ce.focal_px, "1-sigma fx, fy error, px (default 0.3)");
   cmd->add_option("--calib-error-principal-px", ce.principal_px, "1-sigma cx, cy error, px (default 0.5)");
-  cmd->add_option("--calib-error-distortion", ce.distortion, "1-sigma k1, k2 error (default 0.002)");
+  cmd->add_option("--calib-error-distortion-px", ce.distortion_px,
+                  "RMS pixel displacement over the image that the distortion error makes, expected (default 0.1)");
   cmd->add_option("--calib-error-rotation-deg", ce.rotation_deg, "1-sigma cam0-IMU rotation error per axis, deg (default 0.1)");
   cmd->add_option("--calib-error-translation-mm", ce.translation_mm,
                   "1-sigma cam0-IMU translation error per axis, mm (default 1.5)");

@@ -408,8 +408,12 @@ class PlayerLoop {
       if (rc >= 0) divergence_ = detector_.check(state, event.t_ns, event.frame_index);
       if (rc >= 0 && !divergence_ && (state.flags & CRVIOS_STATE_POSE_VALID) != 0 && p_.observer_ != nullptr)
         p_.observer_->on_pose(state);
+      // An estimator that (re)initializes starts a world frame of its own:
+      // no step is measured from a pose before it, nor from one during it.
+      if (state.status == CRVIOS_TRACKING_INITIALIZING) detector_.restart();
     } else if (src == CRVIOS_NOT_READY) {
       status_ = CRVIOS_TRACKING_INITIALIZING;
+      detector_.restart();
     }
     return cpu_ns;
   }

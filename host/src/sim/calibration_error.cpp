@@ -1,7 +1,9 @@
 #include "crvios/host/sim/calibration_error.hpp"
 
+#include "crvios/host/sim/renderer.hpp"
 #include "crvios/host/sim/rng.hpp"
 
+#include <Eigen/Cholesky>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -30,11 +32,92 @@ nlohmann::json transform_error(const Eigen::Isometry3d& truth, const Eigen::Isom
           {"translation_mm", (written.translation() - truth.translation()).norm() * 1e3}};
 }
 
+constexpr int kCellPx = 16;
+
+/// The true rays of the cell centres of the image (normalized undistorted).
+std::vector<Eigen::Vector2d> cell_rays(const core::CameraModel& model) {
+  std::vector<Eigen::Vector2d> rays;
+  for (int v = kCellPx / 2; v < model.height(); v += kCellPx) {
+    for (int u = kCellPx / 2; u < model.width(); u += kCellPx) {
+      bool converged = false;
+      const Eigen::Vector2d x = model.undistort(model.pixel_to_normalized(Eigen::Vector2d(u, v)), &converged);
+      if (converged) rays.push_back(x);
+    }
+  }
+  return rays;
+}
+
+core::CameraModel with_coefficients(const CameraCalibration& camera, const std::vector<double>& coefficients) {
+  CameraCalibration c = camera;
+  c.distortion_coefficients = coefficients;
+  return camera_model(c);
+}
+
+nlohmann::json distortion_json(const CameraCalibration& t, const CameraCalibration& w) {
+  std::vector<double> delta;
+  for (size_t k = 0; k < t.distortion_coefficients.size() && k < w.distortion_coefficients.size(); ++k) {
+    delta.push_back(w.distortion_coefficients[k] - t.distortion_coefficients[k]);
+  }
+  if (t.distortion_coefficients.size() != w.distortion_coefficients.size() || t.distortion == Distortion::None) {
+    return {{"coefficients", delta}};
+  }
+  const DisplacementStats s = distortion_displacement(t, w.distortion_coefficients);
+  return {{"coefficients", delta}, {"displacement_rms_px", s.rms_px}, {"displacement_max_px", s.max_px}};
+}
+
 }  // namespace
+
+DisplacementStats distortion_displacement(const CameraCalibration& truth, const std::vector<double>& coefficients) {
+  const core::CameraModel t = camera_model(truth), w = with_coefficients(truth, coefficients);
+  DisplacementStats s;
+  const std::vector<Eigen::Vector2d> rays = cell_rays(t);
+  if (rays.empty()) return s;
+  double sum = 0;
+  for (const Eigen::Vector2d& x : rays) {
+    const double d = (w.normalized_to_pixel(x) - t.normalized_to_pixel(x)).norm();
+    sum += d * d;
+    s.max_px = std::max(s.max_px, d);
+  }
+  s.rms_px = std::sqrt(sum / static_cast<double>(rays.size()));
+  return s;
+}
+
+std::vector<double> distortion_error(const CameraCalibration& truth, double rms_px, uint64_t seed) {
+  const size_t n = truth.distortion_coefficients.size();
+  if (n == 0 || truth.distortion == Distortion::None || rms_px <= 0) return std::vector<double>(n, 0.0);
+  const core::CameraModel model = camera_model(truth);
+  const std::vector<Eigen::Vector2d> rays = cell_rays(model);
+  // The pixel positions are linear in the coefficients' error at this size:
+  // forward differences with a step far below any error drawn.
+  constexpr double kStep = 1e-7;
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  std::vector<core::CameraModel> stepped;
+  for (size_t k = 0; k < n; ++k) {
+    std::vector<double> c = truth.distortion_coefficients;
+    c[k] += kStep;
+    stepped.push_back(with_coefficients(truth, c));
+  }
+  Eigen::MatrixXd J(2, static_cast<Eigen::Index>(n));
+  for (const Eigen::Vector2d& x : rays) {
+    const Eigen::Vector2d uv = model.normalized_to_pixel(x);
+    for (size_t k = 0; k < n; ++k) J.col(static_cast<Eigen::Index>(k)) = (stepped[k].normalized_to_pixel(x) - uv) / kStep;
+    G += J.transpose() * J;
+  }
+  G /= static_cast<double>(rays.size());
+  const Eigen::LLT<Eigen::MatrixXd> llt(G);
+  if (llt.info() != Eigen::Success) return std::vector<double>(n, 0.0);
+  // delta = s L^-T g has covariance s^2 (L L^T)^-1 = s^2 G^-1.
+  Rng rng(stream_id(seed, 0xD157u));
+  Eigen::VectorXd g(static_cast<Eigen::Index>(n));
+  for (size_t k = 0; k < n; ++k) g(static_cast<Eigen::Index>(k)) = rng.gaussian();
+  const double s = rms_px / std::sqrt(static_cast<double>(n));
+  const Eigen::VectorXd delta = s * llt.matrixU().solve(g);
+  return std::vector<double>(delta.data(), delta.data() + n);
+}
 
 CalibrationErrorOptions CalibrationErrorOptions::none() {
   CalibrationErrorOptions o;
-  o.focal_px = o.principal_px = o.distortion = o.rotation_deg = o.translation_mm = o.baseline_mm =
+  o.focal_px = o.principal_px = o.distortion_px = o.rotation_deg = o.translation_mm = o.baseline_mm =
       o.stereo_rotation_deg = 0;
   return o;
 }
@@ -42,17 +125,18 @@ CalibrationErrorOptions CalibrationErrorOptions::none() {
 Calibration perturb_calibration(const Calibration& truth, const CalibrationErrorOptions& o, uint64_t seed) {
   Calibration c = truth;
   Rng rng(stream_id(seed, 0xCA1Bu));
-  for (CameraCalibration& cam : c.cameras) {
+  for (size_t i = 0; i < c.cameras.size(); ++i) {
+    CameraCalibration& cam = c.cameras[i];
     cam.fx += o.focal_px * rng.gaussian();
     cam.fy += o.focal_px * rng.gaussian();
     cam.cx += o.principal_px * rng.gaussian();
     cam.cy += o.principal_px * rng.gaussian();
-    for (size_t k = 0; k < cam.distortion_coefficients.size(); ++k) {
-      // radtan k1 k2 p1 p2 [k3], equidistant k1..k4: tangential terms are
-      // an order of magnitude better determined.
-      const bool tangential = cam.distortion == Distortion::Radtan && (k == 2 || k == 3);
-      cam.distortion_coefficients[k] += (tangential ? 0.1 : 1.0) * o.distortion * rng.gaussian();
-    }
+    // The distortion error has its own stream; these draws stand where the
+    // per-coefficient draws were, so the other errors of a seed stay what
+    // earlier sequences were written with.
+    for (size_t k = 0; k < cam.distortion_coefficients.size(); ++k) rng.gaussian();
+    const std::vector<double> d = distortion_error(truth.cameras[i], o.distortion_px, stream_id(seed, i));
+    for (size_t k = 0; k < d.size(); ++k) cam.distortion_coefficients[k] += d[k];
   }
   if (c.cameras.empty()) return c;
   const Eigen::Isometry3d cam0_error = small_transform(rng, o.rotation_deg, o.translation_mm * 1e-3);
@@ -74,6 +158,7 @@ nlohmann::json calibration_error_json(const Calibration& truth, const Calibratio
                                {"distortion", t.distortion_coefficients},
                                {"T_b_c", std::vector<double>(t.T_b_c.matrix().data(), t.T_b_c.matrix().data() + 16)}}},
                      {"error", {{"fx", w.fx - t.fx}, {"fy", w.fy - t.fy}, {"cx", w.cx - t.cx}, {"cy", w.cy - t.cy}}},
+                     {"distortion_error", distortion_json(t, w)},
                      {"T_b_c_error", transform_error(t.T_b_c, w.T_b_c)}};
     if (k > 0) {
       const Eigen::Isometry3d t01 = truth.cameras[0].T_b_c.inverse() * t.T_b_c;

@@ -18,7 +18,9 @@
 
 #include "fixture_entry.h"
 
-enum fault { FAULT_NONE, FAULT_NAN, FAULT_JUMP, FAULT_SPEED, FAULT_COVARIANCE };
+/* FAULT_REINIT is no fault: the estimator re-initializes on the fault frame
+ * (no state) and goes on 1 km away, in a world frame of its own. */
+enum fault { FAULT_NONE, FAULT_NAN, FAULT_JUMP, FAULT_SPEED, FAULT_COVARIANCE, FAULT_REINIT };
 
 typedef struct diverging {
   crvios_estimator vtable;
@@ -59,6 +61,7 @@ static int parse_config(diverging* d, const char* json) {
   else if (strncmp(fault, "\"jump\"", 6) == 0) d->fault = FAULT_JUMP;
   else if (strncmp(fault, "\"speed\"", 7) == 0) d->fault = FAULT_SPEED;
   else if (strncmp(fault, "\"covariance\"", 12) == 0) d->fault = FAULT_COVARIANCE;
+  else if (strncmp(fault, "\"reinit\"", 8) == 0) d->fault = FAULT_REINIT;
   return d->fault != FAULT_NONE;
 }
 
@@ -108,7 +111,7 @@ static int32_t get_state(const crvios_estimator* e, crvios_state* out) {
   const diverging* d = self_of(e);
   const int faulted = d->fault_frame >= 0 && d->frames > d->fault_frame;
   int i;
-  if (d->frames == 0) {
+  if (d->frames == 0 || (d->fault == FAULT_REINIT && d->frames == d->fault_frame + 1)) {
     out->flags = 0;
     out->status = CRVIOS_TRACKING_INITIALIZING;
     return CRVIOS_NOT_READY;
@@ -125,7 +128,7 @@ static int32_t get_state(const crvios_estimator* e, crvios_state* out) {
   for (i = 0; i < 36; ++i) out->covariance_pose[i] = i % 7 == 0 ? 1e-4 : 0;
   if (faulted) {
     if (d->fault == FAULT_NAN) out->p_w_i[0] = NAN;
-    if (d->fault == FAULT_JUMP) out->p_w_i[0] += 1000.0;
+    if (d->fault == FAULT_JUMP || d->fault == FAULT_REINIT) out->p_w_i[0] += 1000.0;
     if (d->fault == FAULT_SPEED) out->v_w_i[0] = 500.0;
     if (d->fault == FAULT_COVARIANCE)
       for (i = 3; i < 6; ++i) out->covariance_pose[i * 7] = 1e8;

@@ -100,6 +100,14 @@ TEST_CASE("a 1 km jump with the reset policy: the run continues on fresh instanc
   CHECK(contains(rows[2 * kFaultFrame + 2], "estimator reset (2)"));
 }
 
+TEST_CASE("an estimator that re-initializes and goes on in a new world frame has not diverged") {
+  const auto result = run_diverging("reinit", "reinit", "stop");
+  const json summary = read_json(result.out_dir / "summary.json");
+  CHECK(summary["diverged"] == false);
+  CHECK(summary["complete"] == true);
+  CHECK(summary["poses_written"] == kFrames - 1);
+}
+
 TEST_CASE("max_resets: the divergence after the last allowed reset stops the run") {
   const auto result = run_diverging("jump_max_resets", "jump", "reset", 1);
   const json summary = read_json(result.out_dir / "summary.json");

@@ -117,6 +117,38 @@ TEST_CASE("calibration error: none leaves the rig unchanged; the default is of K
   CHECK(base < 5 * std::sqrt(3.0) * o.baseline_mm);
 }
 
+TEST_CASE("distortion error: pixel displacement of the requested size, k1 and k2 anti-correlated as a calibration leaves them") {
+  const crvios::Calibration truth = crvios::Calibration::euroc();
+  const crvios::CameraCalibration& cam0 = truth.cameras[0];
+  const double target = 0.1;
+  std::vector<double> rms;
+  double k1k2 = 0, k1k1 = 0, k2k2 = 0;
+  for (uint64_t seed = 1; seed <= 200; ++seed) {
+    const std::vector<double> d = crvios::sim::distortion_error(cam0, target, seed);
+    REQUIRE(d.size() == cam0.distortion_coefficients.size());
+    std::vector<double> c = cam0.distortion_coefficients;
+    for (size_t k = 0; k < c.size(); ++k) c[k] += d[k];
+    const crvios::sim::DisplacementStats s = crvios::sim::distortion_displacement(cam0, c);
+    CHECK(s.max_px >= s.rms_px);
+    rms.push_back(s.rms_px);
+    k1k2 += d[0] * d[1];
+    k1k1 += d[0] * d[0];
+    k2k2 += d[1] * d[1];
+  }
+  double mean_square = 0;
+  for (double r : rms) mean_square += r * r;
+  mean_square /= static_cast<double>(rms.size());
+  // E[rms^2] = target^2 by construction; 200 draws of a 4-dof quadratic form.
+  CHECK(std::sqrt(mean_square) == doctest::Approx(target).epsilon(0.15));
+  CHECK(k1k2 / std::sqrt(k1k1 * k2k2) < -0.8);
+  // The old independent draws (0.002 on k1 and k2): a displacement of pixels, not tenths.
+  std::vector<double> independent = cam0.distortion_coefficients;
+  independent[0] += 0.002;
+  independent[1] += 0.002;
+  CHECK(crvios::sim::distortion_displacement(cam0, independent).rms_px > 5 * target);
+  CHECK(crvios::sim::distortion_error(cam0, 0.0, 1) == std::vector<double>(4, 0.0));
+}
+
 TEST_CASE("a realistic sequence is byte-identical for a seed; its sensor.yaml differs from the truth in sim.json") {
   auto render = [](const std::string& dir, int threads) {
     SimOptions o;

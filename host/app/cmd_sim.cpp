@@ -84,6 +84,9 @@ std::function<int()> add_sim_command(CLI::App& app) {
   cmd->add_option("--calib-error-principal-px", ce.principal_px, "1-sigma cx, cy error, px (default 0.5)");
   cmd->add_option("--calib-error-distortion-px", ce.distortion_px,
                   "RMS pixel displacement over the image that the distortion error makes, expected (default 0.1)");
+  cmd->add_flag("!--calib-error-independent", ce.absorb_ray_rotation,
+                "Draw the rotation errors about the true camera frames, so a principal point error adds a ray rotation "
+                "(default: the frames a calibration estimates, which absorb it)");
   cmd->add_option("--calib-error-rotation-deg", ce.rotation_deg, "1-sigma cam0-IMU rotation error per axis, deg (default 0.1)");
   cmd->add_option("--calib-error-translation-mm", ce.translation_mm,
                   "1-sigma cam0-IMU translation error per axis, mm (default 1.5)");

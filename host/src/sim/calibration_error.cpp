@@ -4,6 +4,7 @@
 #include "crvios/host/sim/rng.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/SVD>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -63,6 +64,29 @@ nlohmann::json distortion_json(const CameraCalibration& t, const CameraCalibrati
   }
   const DisplacementStats s = distortion_displacement(t, w.distortion_coefficients);
   return {{"coefficients", delta}, {"displacement_rms_px", s.rms_px}, {"displacement_max_px", s.max_px}};
+}
+
+/// The rotation R (camera frame) that best maps the rays the written camera
+/// gives the cell centres onto the true rays of the same pixels (Wahba's
+/// problem by SVD). A calibration estimates a camera pose per target view
+/// and the camera-IMU rotation from the cameras' rotations, so a principal
+/// point error, which turns every ray by about the same angle, ends up in
+/// the estimated rotations instead of in the residuals; writing
+/// T_b_c_true * R (up to the drawn rotation error) is what such a
+/// calibration reports.
+Eigen::Matrix3d absorbed_rotation(const CameraCalibration& truth, const CameraCalibration& written) {
+  const core::CameraModel t = camera_model(truth), w = camera_model(written);
+  Eigen::Matrix3d B = Eigen::Matrix3d::Zero();
+  for (int v = kCellPx / 2; v < t.height(); v += kCellPx) {
+    for (int u = kCellPx / 2; u < t.width(); u += kCellPx) {
+      const Eigen::Vector2d uv(u, v);
+      B += t.unproject(uv).normalized() * w.unproject(uv).normalized().transpose();
+    }
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(B, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+  D(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  return svd.matrixU() * D * svd.matrixV().transpose();
 }
 
 }  // namespace
@@ -141,9 +165,23 @@ Calibration perturb_calibration(const Calibration& truth, const CalibrationError
   if (c.cameras.empty()) return c;
   const Eigen::Isometry3d cam0_error = small_transform(rng, o.rotation_deg, o.translation_mm * 1e-3);
   const Eigen::Isometry3d stereo_error = small_transform(rng, o.stereo_rotation_deg, o.baseline_mm * 1e-3);
-  c.cameras[0].T_b_c = truth.cameras[0].T_b_c * cam0_error;
+  // Each camera's frame as its written intrinsics see it: the true frame
+  // turned by the rotation the calibration absorbed (absorbed_rotation). The
+  // drawn errors are errors of these frames, so what the written rig gets
+  // wrong about a ray's direction in the body frame is rotation_deg
+  // (camera-IMU) and stereo_rotation_deg (between the cameras), whatever the
+  // intrinsics' errors.
+  std::vector<Eigen::Isometry3d> T_b_seen(c.cameras.size());
+  for (size_t k = 0; k < c.cameras.size(); ++k) {
+    T_b_seen[k] = truth.cameras[k].T_b_c;
+    const CameraCalibration &t = truth.cameras[k], &w = c.cameras[k];
+    const bool same_intrinsics = t.fx == w.fx && t.fy == w.fy && t.cx == w.cx && t.cy == w.cy &&
+                                 t.distortion_coefficients == w.distortion_coefficients;
+    if (o.absorb_ray_rotation && !same_intrinsics) T_b_seen[k].linear() = T_b_seen[k].linear() * absorbed_rotation(truth.cameras[k], c.cameras[k]);
+  }
+  c.cameras[0].T_b_c = T_b_seen[0] * cam0_error;
   for (size_t k = 1; k < c.cameras.size(); ++k) {
-    const Eigen::Isometry3d T_c0_ck = truth.cameras[0].T_b_c.inverse() * truth.cameras[k].T_b_c;
+    const Eigen::Isometry3d T_c0_ck = T_b_seen[0].inverse() * T_b_seen[k];
     c.cameras[k].T_b_c = c.cameras[0].T_b_c * (T_c0_ck * stereo_error);
   }
   return c;

@@ -149,6 +149,31 @@ TEST_CASE("distortion error: pixel displacement of the requested size, k1 and k2
   CHECK(crvios::sim::distortion_error(cam0, 0.0, 1) == std::vector<double>(4, 0.0));
 }
 
+TEST_CASE("calibration error: a principal point error is absorbed into the written camera rotation, as a calibration does") {
+  const crvios::Calibration truth = crvios::Calibration::euroc();
+  CalibrationErrorOptions o = CalibrationErrorOptions::none();
+  o.principal_px = 2.0;  // large, so that the unabsorbed case cannot pass by chance
+  o.focal_px = 0.3;
+  // The body-frame direction of each camera's image centre, and where the
+  // written calibration puts it.
+  auto centre_error_px = [&](const crvios::Calibration& written, size_t k) {
+    const crvios::CameraCalibration& t = truth.cameras[k];
+    const crvios::core::CameraModel mt = crvios::sim::camera_model(t), mw = crvios::sim::camera_model(written.cameras[k]);
+    const Eigen::Vector3d d_b = t.T_b_c.linear() * mt.unproject(Eigen::Vector2d(t.cx, t.cy));
+    const Eigen::Vector3d d_c = written.cameras[k].T_b_c.linear().transpose() * d_b;
+    return (mw.project(d_c) - Eigen::Vector2d(t.cx, t.cy)).norm();
+  };
+  const crvios::Calibration absorbed = perturb_calibration(truth, o, 5);
+  o.absorb_ray_rotation = false;
+  const crvios::Calibration independent = perturb_calibration(truth, o, 5);
+  for (size_t k = 0; k < 2; ++k) {
+    CHECK(absorbed.cameras[k].cx == independent.cameras[k].cx);
+    CHECK(std::abs(absorbed.cameras[k].cx - truth.cameras[k].cx) > 0.0);
+    CHECK(centre_error_px(absorbed, k) < 0.05);
+  }
+  CHECK(centre_error_px(independent, 0) + centre_error_px(independent, 1) > 0.5);
+}
+
 TEST_CASE("a realistic sequence is byte-identical for a seed; its sensor.yaml differs from the truth in sim.json") {
   auto render = [](const std::string& dir, int threads) {
     SimOptions o;

@@ -26,6 +26,11 @@ struct CalibrationErrorOptions {
   double translation_mm = 1.5;    ///< cam0-IMU translation, per axis
   double baseline_mm = 0.3;       ///< cam0-cam1 translation, per axis
   double stereo_rotation_deg = 0.03;  ///< cam0-cam1 rotation, per axis
+  /// Write each camera frame turned by the rotation its intrinsics' error
+  /// amounts to, as a calibration that estimates the camera poses does
+  /// (false: the rotation errors are drawn about the true frames, and a
+  /// principal point error adds to them).
+  bool absorb_ray_rotation = true;
 
   static CalibrationErrorOptions none();
 };

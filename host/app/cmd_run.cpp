@@ -1,4 +1,5 @@
-// crvios run PROFILE.json --dataset DIR [--out DIR] [--groundtruth FILE] [--set id=value]...
+// crvios run PROFILE.json --dataset DIR [--calib camchain-imucam.yaml [--imu imu.yaml]] [--out DIR]
+//     [--groundtruth FILE] [--set id=value]...
 #include <iostream>
 
 #include "command.hpp"
@@ -12,6 +13,8 @@ struct RunArgs {
   std::string dataset;
   std::string out;
   std::string groundtruth;
+  std::string calib;
+  std::string imu;
   std::vector<std::string> sets;
   bool quiet = false;
 };
@@ -23,6 +26,8 @@ int run_command(const RunArgs& args) {
   options.dataset = args.dataset;
   options.out_dir = args.out;
   if (!args.groundtruth.empty()) options.groundtruth = args.groundtruth;
+  options.kalibr_camchain = args.calib;
+  options.kalibr_imu = args.imu;
   options.progress = !args.quiet;
   const crvios::run::RunResult result = crvios::run::run_profile(profile, options);
   const auto& s = result.summary;
@@ -52,6 +57,14 @@ CRVIOS_COMMAND(10, [](CLI::App& app) -> std::function<int()> {
   CLI::App* sub = app.add_subcommand("run", "Run a profile on a EuRoC-format dataset folder");
   sub->add_option("profile", args->profile, "Profile JSON file")->required();
   sub->add_option("--dataset", args->dataset, "Dataset folder (holding mav0/)")->required();
+  CLI::Option* calib = sub->add_option(
+      "--calib", args->calib,
+      "Kalibr camchain-imucam.yaml instead of the cameras' sensor.yaml (its timeshift_cam_imu is applied: "
+      "t_imu = t_cam + shift)");
+  sub->add_option("--imu", args->imu,
+                  "Kalibr imu.yaml (noise densities, random walks, update_rate); without it they come from "
+                  "imu0/sensor.yaml")
+      ->needs(calib);
   sub->add_option("--out", args->out, "Run folder (default runs/<profile-name>-<UTC time>)");
   sub->add_option("--groundtruth", args->groundtruth,
                   "Ground truth (EuRoC csv or TUM) when the dataset has no state_groundtruth_estimate0");

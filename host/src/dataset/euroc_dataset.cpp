@@ -1,5 +1,6 @@
 #include "crvios/host/dataset/euroc.hpp"
 
+#include "crvios/host/dataset/kalibr.hpp"
 #include "crvios/host/error.hpp"
 #include "dataset/euroc_index.hpp"
 #include "dataset/png_header.hpp"
@@ -56,6 +57,20 @@ fs::path resolve_mav0(const std::string& root) {
                        "missing folder (expected a EuRoC ASL dataset: <dir>/mav0/cam0, cam1, imu0)");
 }
 
+// Kalibr gives no frame rate: the median interval of the stamps, which a
+// dropped frame or two does not move.
+double stamp_rate_hz(const std::vector<CameraEntry>& entries, const std::string& csv) {
+  if (entries.size() < 2)
+    throw InputError::at(csv, 0,
+                         "lists one image only: the frame rate cannot be derived from the stamps (Kalibr's camchain "
+                         "has no rate)");
+  std::vector<int64_t> intervals;
+  for (size_t k = 1; k < entries.size(); ++k) intervals.push_back(entries[k].t_ns - entries[k - 1].t_ns);
+  const auto middle = intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2);
+  std::nth_element(intervals.begin(), middle, intervals.end());
+  return 1e9 / static_cast<double>(*middle);
+}
+
 Calibration read_calibration_files(const fs::path& dir, int cameras) {
   Calibration calibration;
   for (int k = 0; k < cameras; ++k) {
@@ -83,6 +98,10 @@ struct EurocDataset::Impl {
   std::string mav0;
   OpenOptions options;
   Calibration calibration;
+  /// Where camera k's calibration was read, for messages.
+  std::vector<std::string> calibration_sources;
+  /// Added to the cameras' data.csv stamps (Kalibr's timeshift_cam_imu).
+  int64_t camera_time_shift_ns = 0;
   std::optional<std::string> groundtruth;
   std::vector<ImuSample> imu;  // the streamed span
   size_t imu_in_file = 0;
@@ -97,6 +116,7 @@ struct EurocDataset::Impl {
   std::mutex mutex;
 
   void read_calibration(const fs::path& dir);
+  void read_kalibr_calibration(const fs::path& dir);
   void build_frames(const fs::path& dir);
   void read_imu(const fs::path& dir);
   void drop_implausible_imu(const std::string& csv, std::vector<ImuSample>& all, std::vector<long>& lines);
@@ -106,7 +126,55 @@ struct EurocDataset::Impl {
   bool load(FrameEntry& entry, Frame& frame, std::string* error);
 };
 
-void EurocDataset::Impl::read_calibration(const fs::path& dir) { calibration = read_calibration_files(dir, options.cameras); }
+void EurocDataset::Impl::read_calibration(const fs::path& dir) {
+  if (!options.kalibr_camchain.empty()) {
+    read_kalibr_calibration(dir);
+    return;
+  }
+  if (!options.kalibr_imu.empty())
+    throw InputError::at(options.kalibr_imu, 0,
+                         "a Kalibr imu.yaml is read only with the Kalibr camchain-imucam.yaml of the same "
+                         "calibration (its camera extrinsics are relative to that IMU)");
+  calibration = read_calibration_files(dir, options.cameras);
+  for (const CameraCalibration& cam : calibration.cameras) calibration_sources.push_back(cam.name + "/sensor.yaml");
+}
+
+void EurocDataset::Impl::read_kalibr_calibration(const fs::path& dir) {
+  const std::string& camchain = options.kalibr_camchain;
+  KalibrCameras chain = read_kalibr_camchain(camchain, options.cameras);
+  if (!options.kalibr_imu.empty()) {
+    calibration.imu = read_kalibr_imu(options.kalibr_imu);
+  } else {
+    const fs::path yaml = dir / "imu0" / "sensor.yaml";
+    std::error_code ec;
+    if (!fs::is_regular_file(yaml, ec))
+      throw InputError::at(yaml.string(), 0,
+                           "missing file: with the Kalibr camchain " + camchain +
+                               " and no Kalibr imu.yaml, the IMU noise densities, random walks and rate come from "
+                               "this file; give Kalibr's imu.yaml (crvios run --imu FILE)");
+    calibration.imu = detail::read_imu_yaml(yaml.string());
+    warnings.push_back("IMU noise model and rate from " + yaml.string() + " (no Kalibr imu.yaml given)");
+  }
+  for (size_t k = 0; k < chain.cameras.size(); ++k) {
+    CameraCalibration cam = std::move(chain.cameras[k]);
+    // Kalibr's extrinsics are relative to the IMU; the body frame is the one
+    // the IMU's own calibration names (identity with a Kalibr imu.yaml).
+    cam.T_b_c = calibration.imu.T_b_i * cam.T_b_c;
+    calibration_sources.push_back(camchain + " (" + cam.name + ")");
+    calibration.cameras.push_back(std::move(cam));
+  }
+  camera_time_shift_ns = chain.timeshift_cam_imu_ns.front();
+  for (size_t k = 1; k < chain.timeshift_cam_imu_ns.size(); ++k)
+    if (chain.timeshift_cam_imu_ns[k] != camera_time_shift_ns)
+      warnings.push_back(camchain + ": cam" + std::to_string(k) + ".timeshift_cam_imu (" +
+                         std::to_string(chain.timeshift_cam_imu_ns[k]) + " ns) differs from cam0's (" +
+                         std::to_string(camera_time_shift_ns) +
+                         " ns); stereo frames are paired on their data.csv stamps and take cam0's shift");
+  for (std::string& note : chain.notes) warnings.push_back(std::move(note));
+  if (camera_time_shift_ns != 0)
+    warnings.push_back(camchain + ": camera stamps shifted by cam0.timeshift_cam_imu = " +
+                       std::to_string(camera_time_shift_ns) + " ns onto the IMU clock (t_imu = t_cam + shift)");
+}
 
 void EurocDataset::Impl::build_frames(const fs::path& dir) {
   std::vector<std::vector<CameraEntry>> lists;
@@ -118,6 +186,8 @@ void EurocDataset::Impl::build_frames(const fs::path& dir) {
     csvs.push_back((cam / "data.csv").string());
     lists.push_back(detail::read_camera_csv(csvs.back()));
     if (lists.back().empty()) throw InputError::at(csvs.back(), 0, "lists no image (expected rows t_ns,filename)");
+    if (!options.kalibr_camchain.empty())
+      calibration.cameras[static_cast<size_t>(k)].rate_hz = stamp_rate_hz(lists.back(), csvs.back());
   }
 
   // Stereo pairs by timestamp: a merge of the two sorted lists; an entry
@@ -148,7 +218,7 @@ void EurocDataset::Impl::build_frames(const fs::path& dir) {
 
   for (const auto& tuple : tuples) {
     FrameEntry f;
-    f.t_ns = tuple[0]->t_ns;
+    f.t_ns = tuple[0]->t_ns + camera_time_shift_ns;
     bool present = true;
     for (size_t k = 0; k < tuple.size(); ++k) {
       const fs::path png = dir / ("cam" + std::to_string(k)) / "data" / tuple[k]->filename;
@@ -169,8 +239,8 @@ void EurocDataset::Impl::build_frames(const fs::path& dir) {
       if (!header) continue;
       if (header->width != cal.width || header->height != cal.height)
         throw InputError::at(png.string(), 0,
-                             "image is " + size_text(header->width, header->height) + " but cam" + std::to_string(k) +
-                                 "/sensor.yaml gives resolution " + size_text(cal.width, cal.height) +
+                             "image is " + size_text(header->width, header->height) + " but " + calibration_sources[k] +
+                                 " gives resolution " + size_text(cal.width, cal.height) +
                                  " (listed at " + f.sources.back() + ")");
       // Decoding to 8 bits would divide by 256: a 10- or 12-bit camera's
       // frames would come out nearly black, with nothing said.
@@ -348,8 +418,8 @@ bool EurocDataset::Impl::load(FrameEntry& entry, Frame& frame, std::string* erro
     const CameraCalibration& cal = calibration.cameras[k];
     if (image.cols != cal.width || image.rows != cal.height)
       throw InputError::at(entry.paths[k], 0,
-                           "image is " + size_text(image.cols, image.rows) + " but cam" + std::to_string(k) +
-                               "/sensor.yaml gives resolution " + size_text(cal.width, cal.height));
+                           "image is " + size_text(image.cols, image.rows) + " but " + calibration_sources[k] +
+                               " gives resolution " + size_text(cal.width, cal.height));
     frame.images[k] = std::move(image);
   }
   frame.t_ns = entry.t_ns;

@@ -1,5 +1,6 @@
 #include "crvios/host/dataset/euroc_writer.hpp"
 
+#include "crvios/host/dataset/kalibr.hpp"
 #include "crvios/host/error.hpp"
 
 #include <opencv2/imgcodecs.hpp>
@@ -52,13 +53,17 @@ std::string number_list(const std::vector<double>& values) {
   return out + "]";
 }
 
-std::string transform_yaml(const Eigen::Isometry3d& T) {
+// Row r of a rigid transform, "a, b, c, d"; the last row exactly 0, 0, 0, 1.
+std::string transform_row(const Eigen::Isometry3d& T, int r) {
   const Eigen::Matrix4d m = T.matrix();
+  std::string out;
+  for (int c = 0; c < 4; ++c) out += (c ? ", " : "") + shortest(r == 3 ? (c == 3 ? 1.0 : 0.0) : m(r, c));
+  return out;
+}
+
+std::string transform_yaml(const Eigen::Isometry3d& T) {
   std::string out = "T_BS:\n  cols: 4\n  rows: 4\n  data: [";
-  for (int r = 0; r < 4; ++r) {
-    if (r) out += ",\n         ";
-    for (int c = 0; c < 4; ++c) out += (c ? ", " : "") + shortest(r == 3 ? (c == 3 ? 1.0 : 0.0) : m(r, c));
-  }
+  for (int r = 0; r < 4; ++r) out += (r ? ",\n         " : "") + transform_row(T, r);
   return out + "]\n";
 }
 
@@ -93,7 +98,54 @@ std::string yaml_text(const std::string& text) {
 
 std::string ns(int64_t t_ns) { return std::to_string(t_ns); }
 
+// Kalibr's names, as its camchain files spell them.
+const char* kalibr_distortion_name(Distortion d) { return d == Distortion::Radtan ? "radtan" : distortion_name(d); }
+
+// Kalibr's matrix layout: one flow sequence per row.
+std::string kalibr_rows(const Eigen::Isometry3d& T) {
+  std::string out;
+  for (int r = 0; r < 4; ++r) out += "  - [" + transform_row(T, r) + "]\n";
+  return out;
+}
+
 }  // namespace
+
+void write_kalibr_camchain(const std::string& path, const Calibration& calibration,
+                           const std::vector<double>& timeshift_s) {
+  std::ostringstream y;
+  refusing_non_finite(path, "the camera chain", [&] {
+    for (size_t k = 0; k < calibration.cameras.size(); ++k) {
+      const CameraCalibration& cam = calibration.cameras[k];
+      const Eigen::Isometry3d T_cam_imu = calibration.T_i_c(k).inverse();
+      y << "cam" << k << ":\n  T_cam_imu:\n" << kalibr_rows(T_cam_imu);
+      if (k > 0) y << "  T_cn_cnm1:\n" << kalibr_rows(T_cam_imu * calibration.T_i_c(k - 1));
+      y << "  cam_overlaps: []\n"
+        << "  camera_model: pinhole\n"
+        << "  distortion_coeffs: " << number_list(cam.distortion_coefficients) << "\n"
+        << "  distortion_model: " << kalibr_distortion_name(cam.distortion) << "\n"
+        << "  intrinsics: " << number_list({cam.fx, cam.fy, cam.cx, cam.cy}) << "\n"
+        << "  resolution: [" << cam.width << ", " << cam.height << "]\n"
+        << "  rostopic: /cam" << k << "/image_raw\n"
+        << "  timeshift_cam_imu: " << shortest(k < timeshift_s.size() ? timeshift_s[k] : 0.0) << "\n";
+    }
+  });
+  write_text(path, y.str());
+}
+
+void write_kalibr_imu(const std::string& path, const ImuCalibration& imu) {
+  std::ostringstream y;
+  refusing_non_finite(path, "the IMU noise model", [&] {
+    y << "#Accelerometers\n"
+      << "accelerometer_noise_density: " << shortest(imu.accel_noise_density) << "  #Noise density (continuous-time)\n"
+      << "accelerometer_random_walk: " << shortest(imu.accel_random_walk) << "  #Bias random walk\n\n"
+      << "#Gyroscopes\n"
+      << "gyroscope_noise_density: " << shortest(imu.gyro_noise_density) << "  #Noise density (continuous-time)\n"
+      << "gyroscope_random_walk: " << shortest(imu.gyro_random_walk) << "  #Bias random walk\n\n"
+      << "rostopic: /imu0  #the IMU ROS topic\n"
+      << "update_rate: " << shortest(imu.rate_hz) << "  #Hz (for discretization of the values above)\n";
+  });
+  write_text(path, y.str());
+}
 
 std::string EurocLayout::cam_dir(int k) const { return (fs::path(mav0) / ("cam" + std::to_string(k))).string(); }
 std::string EurocLayout::cam_data_dir(int k) const { return (fs::path(cam_dir(k)) / "data").string(); }

@@ -156,6 +156,8 @@ json ate_json(const fs::path& gt_path, const fs::path& est_path) {
 RunResult run_profile(const profile::Profile& profile, const RunOptions& options) {
   dataset::OpenOptions open_options;
   open_options.cameras = profile.dataset.cameras;
+  open_options.kalibr_camchain = options.kalibr_camchain.string();
+  open_options.kalibr_imu = options.kalibr_imu.string();
   dataset::EurocDataset data = dataset::EurocDataset::open(options.dataset.string(), open_options);
   const crvios_calibration calibration = data.calibration().to_abi();
 
@@ -183,6 +185,12 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["policies"] = json::array();
   for (const auto& p : profile.policies) summary["policies"].push_back(p.plugin);
   summary["dataset"] = options.dataset.string();
+  if (options.kalibr_camchain.empty()) {
+    summary["calibration"] = {{"source", "sensor.yaml"}};
+  } else {
+    summary["calibration"] = {{"source", "kalibr"}, {"camchain", options.kalibr_camchain.string()}};
+    if (!options.kalibr_imu.empty()) summary["calibration"]["imu"] = options.kalibr_imu.string();
+  }
   summary["player_mode"] = profile.player.mode == profile::PlayerMode::Realtime ? "realtime" : "offline";
   summary["player_rate"] = profile.player.rate;
   summary["queue_size"] = profile.player.queue_size;

@@ -1,7 +1,8 @@
 // Reader of a EuRoC ASL dataset folder (the EuRoC MAV layout; crvios sim
 // writes the same): mav0/cam0, mav0/cam1 (data.csv + data/*.png),
 // mav0/imu0/data.csv, the sensor.yaml calibration files and the optional
-// mav0/state_groundtruth_estimate0/data.csv.
+// mav0/state_groundtruth_estimate0/data.csv. Kalibr's calibration files
+// can replace the sensor.yaml files (OpenOptions::kalibr_camchain).
 //
 // sensor.yaml keys read: cameras T_BS (4x4 row-major `data`), rate_hz,
 // resolution, camera_model (pinhole), intrinsics [fu, fv, cu, cv],
@@ -76,6 +77,19 @@ struct OpenOptions {
   /// one at or after it (estimators that interpolate IMU at a frame time
   /// need one sample beyond it).
   bool trim_imu_after_last_frame = true;
+  /// Kalibr's camchain-imucam.yaml (crvios/host/dataset/kalibr.hpp) instead
+  /// of the cameras' sensor.yaml files. Its timeshift_cam_imu is applied:
+  /// a frame's time is cam0's data.csv stamp + cam0's timeshift (t_imu =
+  /// t_cam + shift), so frames, IMU and ground truth share the IMU clock and
+  /// estimators get no further offset (crvios_calibration time_offset_ns 0).
+  /// Stereo pairs are still formed on the data.csv stamps. The frame rate is
+  /// the median frame interval of cam0/data.csv (Kalibr gives none).
+  std::string kalibr_camchain;
+  /// Kalibr's imu.yaml, with kalibr_camchain only: the IMU noise and rate,
+  /// T_b_i identity. Without it they come from imu0/sensor.yaml (its T_BS
+  /// kept as T_b_i, the cameras' T_b_c = T_b_i * inverse(T_cam_imu)); a
+  /// dataset without that file is then an error.
+  std::string kalibr_imu;
 };
 
 /// Counted skips; every one is also a line in warnings().
@@ -122,7 +136,7 @@ class EurocDataset {
   /// The mav0 folder.
   const std::string& mav0_path() const;
 
-  /// Calibration from the sensor.yaml files: cameras.size() == options.cameras.
+  /// Calibration from the sensor.yaml (or Kalibr) files: cameras.size() == options.cameras.
   const Calibration& calibration() const;
 
   /// mav0/state_groundtruth_estimate0/data.csv when that file exists.
@@ -141,7 +155,7 @@ class EurocDataset {
   int64_t end_ns() const;
   double duration_s() const;
 
-  /// cam0 rate_hz from its sensor.yaml.
+  /// cam0 rate_hz from its sensor.yaml (with Kalibr files: from cam0/data.csv).
   double camera_rate_hz() const;
   /// Frame timestamps of the stream, in order (no images loaded).
   const std::vector<int64_t>& frame_times_ns() const;

@@ -18,6 +18,10 @@ struct RunOptions {
   std::filesystem::path out_dir;  ///< "" = default_run_dir(profile.name)
   /// Ground truth (EuRoC csv or TUM) when the dataset has none of its own.
   std::optional<std::filesystem::path> groundtruth;
+  /// Kalibr's camchain-imucam.yaml instead of the cameras' sensor.yaml
+  /// files, and optionally its imu.yaml (dataset::OpenOptions::kalibr_camchain).
+  std::filesystem::path kalibr_camchain;
+  std::filesystem::path kalibr_imu;
   bool progress = true;  ///< allow the progress line (still only on a terminal)
   double partial_summary_period_s = 2.0;  ///< wall seconds between partial summary.json writes
   /// Told everything the run log is told, after it (on the player's

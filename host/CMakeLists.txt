@@ -53,3 +53,6 @@ target_link_libraries(crvios PRIVATE crvios_host CLI11::CLI11)
 target_link_libraries(crvios PRIVATE crvios::estimator_common)
 crvios_warnings(crvios)
 install(TARGETS crvios RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# `crvios plot` runs these from <prefix>/share/crvios/scripts in an install.
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot_run.py ${PROJECT_SOURCE_DIR}/scripts/plot_trajectory.py
+  ${PROJECT_SOURCE_DIR}/scripts/plot_adaptation.py DESTINATION ${CMAKE_INSTALL_DATADIR}/crvios/scripts)

@@ -81,16 +81,11 @@ def stress_windows(run):
     return windows
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("run_dir")
-    ap.add_argument("--out", help="PNG to write (default RUN_DIR/adaptation.png)")
-    ap.add_argument("--baseline", help="a baseline run folder whose chi is drawn for comparison")
-    ap.add_argument("--title")
-    args = ap.parse_args()
-    run = read_run(args.run_dir)
-    base = read_run(args.baseline) if args.baseline else None
-    out = args.out or os.path.join(args.run_dir, "adaptation.png")
+def plot_adaptation(run_dir, out, baseline_dir=None, title=None):
+    """Writes the adaptation figure of run_dir to the PNG out (also what
+    scripts/plot_run.py, behind `crvios plot`, calls)."""
+    run = read_run(run_dir)
+    base = read_run(baseline_dir) if baseline_dir else None
 
     fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True,
                              gridspec_kw={"height_ratios": [2, 1.3, 2, 1]})
@@ -152,10 +147,22 @@ def main():
     n = len(run["outcome"])
     n_drop = run["outcome"].count("dropped")
     n_lost = run["outcome"].count("lost")
-    title = args.title or os.path.basename(os.path.normpath(args.run_dir))
+    title = title or os.path.basename(os.path.normpath(run_dir))
     fig.suptitle(f"{title}: {n} frames, {n_drop} dropped, {n_lost} lost; stress shaded red", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run_dir")
+    ap.add_argument("--out", help="PNG to write (default RUN_DIR/adaptation.png)")
+    ap.add_argument("--baseline", help="a baseline run folder whose chi is drawn for comparison")
+    ap.add_argument("--title")
+    args = ap.parse_args()
+    out = args.out or os.path.join(args.run_dir, "adaptation.png")
+    plot_adaptation(args.run_dir, out, args.baseline, args.title)
     print(out)
 
 

@@ -62,6 +62,32 @@ def load_errors(path):
     return data[:, 0], data[:, 1], data[:, 2]
 
 
+def draw_top_view(ax, p_gt, p_es, estimate_label='estimate (aligned)'):
+    """x-y of the ground truth (if any) and the estimate, start points marked."""
+    if p_gt is not None:
+        ax.plot(p_gt[:, 0], p_gt[:, 1], 'k-', lw=1.0, label='ground truth')
+        ax.plot(p_gt[0, 0], p_gt[0, 1], 'ko', ms=5)
+    ax.plot(p_es[:, 0], p_es[:, 1], 'r-', lw=1.0, label=estimate_label)
+    ax.plot(p_es[0, 0], p_es[0, 1], 'ro', ms=5)
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_title('top view')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='best')
+
+
+def draw_error(ax, t, error, rmse, colour, quantity, unit):
+    """One error over time with its RMSE as a dashed line."""
+    ax.plot(t, error, colour + '-', lw=1.0)
+    ax.axhline(rmse, color=colour, ls='--', lw=0.8, label='rmse %.4f %s' % (rmse, unit))
+    ax.set_xlabel('time [s]')
+    ax.set_ylabel('%s error [%s]' % (quantity, unit))
+    ax.set_title('%s error' % quantity)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='best')
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--gt', required=True)
@@ -100,17 +126,7 @@ def main():
     fig.suptitle('%s\nATE (%s, %d poses): %.4f m, %.3f deg%s' % (
         title, ate['alignment'], ate['matched'], ate['trans_rmse_m'], ate['rot_rmse_deg'], scale))
 
-    ax = fig.add_subplot(2, 2, 1)
-    ax.plot(p_gt[:, 0], p_gt[:, 1], 'k-', lw=1.0, label='ground truth')
-    ax.plot(p_es[:, 0], p_es[:, 1], 'r-', lw=1.0, label='estimate (aligned)')
-    ax.plot(p_gt[0, 0], p_gt[0, 1], 'ko', ms=5)
-    ax.plot(p_es[0, 0], p_es[0, 1], 'ro', ms=5)
-    ax.set_xlabel('x [m]')
-    ax.set_ylabel('y [m]')
-    ax.set_title('top view')
-    ax.set_aspect('equal', adjustable='datalim')
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc='best')
+    draw_top_view(fig.add_subplot(2, 2, 1), p_gt, p_es)
 
     ax3 = fig.add_subplot(2, 2, 2, projection='3d')
     ax3.plot(p_gt[:, 0], p_gt[:, 1], p_gt[:, 2], 'k-', lw=1.0, label='ground truth')
@@ -126,23 +142,8 @@ def main():
     ax3.set_ylim(centre[1] - half, centre[1] + half)
     ax3.set_zlim(centre[2] - half, centre[2] + half)
 
-    ax = fig.add_subplot(2, 2, 3)
-    ax.plot(t_err - t0, e_trans, 'b-', lw=1.0)
-    ax.axhline(ate['trans_rmse_m'], color='b', ls='--', lw=0.8, label='rmse %.4f m' % ate['trans_rmse_m'])
-    ax.set_xlabel('time [s]')
-    ax.set_ylabel('translation error [m]')
-    ax.set_title('translation error')
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc='best')
-
-    ax = fig.add_subplot(2, 2, 4)
-    ax.plot(t_err - t0, e_rot, 'g-', lw=1.0)
-    ax.axhline(ate['rot_rmse_deg'], color='g', ls='--', lw=0.8, label='rmse %.3f deg' % ate['rot_rmse_deg'])
-    ax.set_xlabel('time [s]')
-    ax.set_ylabel('rotation error [deg]')
-    ax.set_title('rotation error')
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc='best')
+    draw_error(fig.add_subplot(2, 2, 3), t_err - t0, e_trans, ate['trans_rmse_m'], 'b', 'translation', 'm')
+    draw_error(fig.add_subplot(2, 2, 4), t_err - t0, e_rot, ate['rot_rmse_deg'], 'g', 'rotation', 'deg')
 
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     fig.savefig(args.out, dpi=100)

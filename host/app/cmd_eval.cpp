@@ -1,7 +1,6 @@
 // crvios eval: scores an estimated trajectory against ground truth (ATE after
 // alignment and relative error, rpg_trajectory_evaluation definitions).
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 
@@ -19,19 +18,6 @@ struct EvalOptions {
   double max_dt_s = crvios::eval::kDefaultMaxDtS;
   bool json = false;
 };
-
-void write_errors_csv(const std::string& path, const crvios::eval::AteResult& ate) {
-  std::ofstream out(path);
-  if (!out) throw crvios::InputError::at(path, 0, "cannot create errors file");
-  out << "# t_s,trans_err_m,rot_err_deg (alignment " << crvios::eval::to_string(ate.alignment) << ")\n";
-  char buf[96];
-  for (size_t k = 0; k < ate.matched; ++k) {
-    std::snprintf(buf, sizeof buf, "%s,%.9f,%.9f\n", crvios::eval::format_tum_time(ate.t_ns[k]).c_str(),
-                  ate.trans_err_m[k], ate.rot_err_deg[k]);
-    out << buf;
-  }
-  if (!out) throw crvios::InputError::at(path, 0, "write failed");
-}
 
 void print_text(const crvios::eval::AteResult& ate, const std::vector<crvios::eval::RelativeErrorResult>& re,
                 const EvalOptions& o, double gt_length) {

@@ -1,7 +1,25 @@
 // JSON form of evaluation results.
 #include "crvios/host/eval/report.hpp"
 
+#include "crvios/host/error.hpp"
+
+#include <cstdio>
+#include <fstream>
+
 namespace crvios::eval {
+
+void write_errors_csv(const std::string& path, const AteResult& ate) {
+  std::ofstream out(path);
+  if (!out) throw InputError::at(path, 0, "cannot create errors file");
+  out << "# t_s,trans_err_m,rot_err_deg (alignment " << to_string(ate.alignment) << ")\n";
+  char buf[96];
+  for (size_t k = 0; k < ate.matched; ++k) {
+    std::snprintf(buf, sizeof buf, "%s,%.9f,%.9f\n", format_tum_time(ate.t_ns[k]).c_str(), ate.trans_err_m[k],
+                  ate.rot_err_deg[k]);
+    out << buf;
+  }
+  if (!out) throw InputError::at(path, 0, "write failed");
+}
 
 nlohmann::json to_json(const ErrorStats& s) {
   return {{"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median}, {"std", s.std},

@@ -17,4 +17,8 @@ nlohmann::json to_json(const AteResult& ate);
 nlohmann::json to_json(const RelativeErrorResult& re);
 nlohmann::json to_json(const std::vector<RelativeErrorResult>& re);
 
+/// Per-pose ATE errors, "t_s,trans_err_m,rot_err_deg" (crvios eval
+/// --errors-out, crvios plot). Throws InputError when the file cannot be written.
+void write_errors_csv(const std::string& path, const AteResult& ate);
+
 }  // namespace crvios::eval

@@ -9,16 +9,20 @@ namespace crvios::test_support {
 
 namespace fs = std::filesystem;
 
+run::RunResult run_profile_text(const std::string& profile_json, run::RunOptions options) {
+  const profile::Profile profile = profile::parse_profile_text(profile_json, "test profile", fs::current_path());
+  options.progress = false;
+  fs::remove_all(options.out_dir);
+  return run::run_profile(profile, options);
+}
+
 run::RunResult run_profile_text(const std::string& profile_json, const fs::path& dataset, const fs::path& out_dir,
                                 const std::optional<fs::path>& groundtruth) {
-  const profile::Profile profile = profile::parse_profile_text(profile_json, "test profile", fs::current_path());
   run::RunOptions options;
   options.dataset = dataset;
   options.out_dir = out_dir;
   options.groundtruth = groundtruth;
-  options.progress = false;
-  fs::remove_all(out_dir);
-  return run::run_profile(profile, options);
+  return run_profile_text(profile_json, options);
 }
 
 namespace {

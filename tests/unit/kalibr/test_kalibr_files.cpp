@@ -18,6 +18,13 @@ namespace {
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
+/// Whether one of the dataset's warnings (log.txt lines) holds `part`.
+bool warned(const EurocDataset& d, const std::string& part) {
+  for (const std::string& w : d.warnings())
+    if (contains(w, part)) return true;
+  return false;
+}
+
 std::string kalibr_dir(const std::string& name) { return std::string(CRVIOS_TEST_TMP_DIR) + "/kalibr/" + name; }
 
 OpenOptions kalibr_options(const t::KalibrFiles& f, bool with_imu = true) {
@@ -64,9 +71,7 @@ TEST_CASE("Kalibr files written from the EuRoC calibration give the sensor.yaml 
   CHECK(a.cameras[0].time_offset_ns == 0);
   CHECK(by_kalibr.frame_times_ns() == by_yaml.frame_times_ns());
   // cam1's T_cam_imu and T_cn_cnm1 were both written; which one counts is said.
-  bool note = false;
-  for (const std::string& w : by_kalibr.warnings()) note = note || contains(w, "cam1.T_cam_imu used; cam1.T_cn_cnm1 agrees");
-  CHECK(note);
+  CHECK(warned(by_kalibr, "cam1.T_cam_imu used; cam1.T_cn_cnm1 agrees"));
 }
 
 TEST_CASE("the frame rate, which Kalibr does not give, is the median interval of cam0/data.csv") {
@@ -95,9 +100,7 @@ TEST_CASE("cam1 from T_cn_cnm1 alone equals cam1 from its T_cam_imu") {
   t::write_lines(f.camchain, lines);
   const EurocDataset chained = EurocDataset::open(s.root, kalibr_options(f));
   t::check_same_calibration(chained.calibration(), full, 1e-9);
-  bool note = false;
-  for (const std::string& w : chained.warnings()) note = note || contains(w, "cam1 has no T_cam_imu; cam1.T_cn_cnm1");
-  CHECK(note);
+  CHECK(warned(chained, "cam1 has no T_cam_imu; cam1.T_cn_cnm1"));
 }
 
 TEST_CASE("T_cam_imu and T_cn_cnm1 that disagree beyond 1e-6 are refused, naming both keys") {
@@ -176,9 +179,7 @@ TEST_CASE("timeshift_cam_imu: frame times are t_cam + shift, on the IMU clock") 
     const t::KalibrFiles f = t::write_kalibr_from(s.root, kalibr_dir("shift_differ"), {1e-3, 1.2e-3});
     const EurocDataset d = EurocDataset::open(s.root, kalibr_options(f));
     CHECK(d.frame_times_ns().front() == unshifted.front() + 1'000'000);
-    bool said = false;
-    for (const std::string& w : d.warnings()) said = said || contains(w, "cam1.timeshift_cam_imu (1200000 ns) differs");
-    CHECK(said);
+    CHECK(warned(d, "cam1.timeshift_cam_imu (1200000 ns) differs"));
   }
 
   SUBCASE("a shift beyond 1 s is a unit mistake") {
@@ -294,9 +295,7 @@ TEST_CASE("IMU noise: Kalibr's imu.yaml flat or under imu0, else imu0/sensor.yam
   SUBCASE("no --imu: from the dataset's imu0/sensor.yaml, and the log says so") {
     const EurocDataset d = EurocDataset::open(s.root, kalibr_options(f, false));
     t::check_same_calibration(d.calibration(), reference, 1e-9);
-    bool said = false;
-    for (const std::string& w : d.warnings()) said = said || contains(w, "IMU noise model and rate from");
-    CHECK(said);
+    CHECK(warned(d, "IMU noise model and rate from"));
   }
   SUBCASE("under imu0, as Kalibr's results file has it") {
     auto lines = t::read_lines(f.imu);

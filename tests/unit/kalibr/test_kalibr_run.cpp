@@ -18,27 +18,15 @@ namespace t = crvios::test;
 
 namespace {
 
-const char* kProfile = R"({
-  "name": "msckf-kalibr-test",
-  "estimator": {"plugin": "msckf", "params": {"frontend.max_features": 150, "backend.max_iterations": 10,
-                                                "backend.window_size": 20}, "config": {}},
-  "policies": [],
-  "player": {"mode": "offline"},
-  "output": {"progress": false}
-})";
-
 crvios::run::RunResult run(const fs::path& data, const fs::path& out, const t::KalibrFiles* kalibr) {
-  const crvios::profile::Profile profile = crvios::profile::parse_profile_text(kProfile, "kalibr.json", data);
   crvios::run::RunOptions options;
   options.dataset = data;
   options.out_dir = out;
-  options.progress = false;
   if (kalibr != nullptr) {
     options.kalibr_camchain = kalibr->camchain;
     options.kalibr_imu = kalibr->imu;
   }
-  fs::remove_all(out);
-  return crvios::run::run_profile(profile, options);
+  return crvios::test_support::run_profile_text(crvios::test_support::kMsckfProfile, options);
 }
 
 /// A copy of `from` whose camera data.csv stamps are `late_ns` late (images

@@ -26,19 +26,9 @@ using crvios::test_support::processed_after_init;
 
 namespace {
 
-// The baseline profile (profiles/msckf.json) without the progress line.
-const char* kProfile = R"({
-  "name": "msckf-test",
-  "estimator": {"plugin": "msckf", "params": {"frontend.max_features": 150, "backend.max_iterations": 10,
-                                                "backend.window_size": 20}, "config": {}},
-  "policies": [],
-  "player": {"mode": "offline"},
-  "output": {"progress": false}
-})";
-
 crvios::run::RunResult run_msckf(const fs::path& dataset, const fs::path& out,
                                  const std::optional<fs::path>& groundtruth = std::nullopt) {
-  return crvios::test_support::run_profile_text(kProfile, dataset, out, groundtruth);
+  return crvios::test_support::run_profile_text(crvios::test_support::kMsckfProfile, dataset, out, groundtruth);
 }
 
 /// Median of a frames.csv column over the frames processed after initialization.

@@ -16,14 +16,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* kProfile = R"({
-  "name": "msckf-plot-test",
-  "estimator": {"plugin": "msckf", "params": {"frontend.max_features": 150}, "config": {}},
-  "policies": [],
-  "player": {"mode": "offline"},
-  "output": {"progress": false}
-})";
-
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 /// A PNG signature and more than a blank figure's bytes.
@@ -60,7 +52,7 @@ TEST_CASE("crvios plot on a short msckf run: trajectory, errors and adaptation P
   const fs::path dir = fs::path(CRVIOS_TEST_TMP_DIR) / "plot";
   const fs::path data = dir / "data";
   crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 4.0, 3);
-  const crvios::run::RunResult run = crvios::test_support::run_profile_text(kProfile, data, dir / "run");
+  const crvios::run::RunResult run = crvios::test_support::run_profile_text(crvios::test_support::kMsckfProfile, data, dir / "run");
   REQUIRE(run.summary.contains("ate_trans_rmse_m"));
 
   crvios::plot::PlotOptions o;

@@ -12,6 +12,21 @@
 
 namespace crvios::test_support {
 
+/// The baseline msckf profile (profiles/msckf.json's parameters) without
+/// the progress line, for end-to-end runs.
+inline constexpr const char* kMsckfProfile = R"({
+  "name": "msckf-test",
+  "estimator": {"plugin": "msckf", "params": {"frontend.max_features": 150, "backend.max_iterations": 10,
+                                                "backend.window_size": 20}, "config": {}},
+  "policies": [],
+  "player": {"mode": "offline"},
+  "output": {"progress": false}
+})";
+
+/// Parses `profile_json` and runs it with `options` (out_dir removed first,
+/// no progress line): for runs that need more than a dataset and a folder.
+run::RunResult run_profile_text(const std::string& profile_json, run::RunOptions options);
+
 /// Parses `profile_json` (a complete profile, as in profiles/) and runs it on
 /// `dataset` into `out_dir` (removed first), without a progress line.
 /// `groundtruth` overrides the dataset's own ground truth for the ATE.

@@ -24,12 +24,14 @@ std::string quoted(std::string_view s) {
 
 }  // namespace
 
-CsvReader::CsvReader(const std::string& path) : path_(path), in_(path) {
-  if (!in_) throw InputError::at(path, 0, "cannot open file for reading");
+CsvReader::CsvReader(const std::string& path) : path_(path), file_(path), in_(&file_) {
+  if (!file_) throw InputError::at(path, 0, "cannot open file for reading");
 }
 
+CsvReader::CsvReader(std::istream& in, const std::string& name) : path_(name), in_(&in) {}
+
 bool CsvReader::next_row() {
-  while (std::getline(in_, text_)) {
+  while (std::getline(*in_, text_)) {
     ++line_;
     const std::string_view row = trim(text_);
     if (row.empty() || row.front() == '#') continue;
@@ -43,7 +45,7 @@ bool CsvReader::next_row() {
     }
     return true;
   }
-  if (in_.bad()) fail("read error");
+  if (in_->bad()) fail("read error");
   return false;
 }
 

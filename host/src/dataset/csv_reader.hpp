@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <fstream>
+#include <istream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -15,6 +16,9 @@ class CsvReader {
  public:
   /// Throws InputError when the file cannot be opened.
   explicit CsvReader(const std::string& path);
+  /// Reads `in` (not owned, must outlive the reader); `name` stands for the
+  /// file in messages.
+  CsvReader(std::istream& in, const std::string& name);
 
   /// Advances to the next data row; false at the end of the file.
   bool next_row();
@@ -35,7 +39,8 @@ class CsvReader {
 
  private:
   std::string path_;
-  std::ifstream in_;
+  std::ifstream file_;
+  std::istream* in_;
   std::string text_;
   std::vector<std::string_view> fields_;
   long line_ = 0;

@@ -25,10 +25,7 @@ class TimeOrder {
   long previous_line_ = 0;
 };
 
-}  // namespace
-
-std::vector<CameraEntry> read_camera_csv(const std::string& path) {
-  CsvReader csv(path);
+std::vector<CameraEntry> read_camera_rows(CsvReader& csv) {
   TimeOrder order;
   std::vector<CameraEntry> out;
   while (csv.next_row()) {
@@ -44,11 +41,10 @@ std::vector<CameraEntry> read_camera_csv(const std::string& path) {
   return out;
 }
 
-std::vector<ImuSample> read_imu_csv(const std::string& path, std::vector<long>* lines) {
+std::vector<ImuSample> read_imu_rows(CsvReader& csv, std::vector<long>* lines) {
   static const char* const kColumns[7] = {"timestamp [ns]",     "w_RS_S_x [rad s^-1]", "w_RS_S_y [rad s^-1]",
                                           "w_RS_S_z [rad s^-1]", "a_RS_S_x [m s^-2]",   "a_RS_S_y [m s^-2]",
                                           "a_RS_S_z [m s^-2]"};
-  CsvReader csv(path);
   TimeOrder order;
   std::vector<ImuSample> out;
   while (csv.next_row()) {
@@ -64,6 +60,28 @@ std::vector<ImuSample> read_imu_csv(const std::string& path, std::vector<long>* 
     if (lines != nullptr) lines->push_back(csv.line());
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<CameraEntry> read_camera_csv(const std::string& path) {
+  CsvReader csv(path);
+  return read_camera_rows(csv);
+}
+
+std::vector<CameraEntry> read_camera_csv(std::istream& in, const std::string& name) {
+  CsvReader csv(in, name);
+  return read_camera_rows(csv);
+}
+
+std::vector<ImuSample> read_imu_csv(const std::string& path, std::vector<long>* lines) {
+  CsvReader csv(path);
+  return read_imu_rows(csv, lines);
+}
+
+std::vector<ImuSample> read_imu_csv(std::istream& in, const std::string& name, std::vector<long>* lines) {
+  CsvReader csv(in, name);
+  return read_imu_rows(csv, lines);
 }
 
 }  // namespace crvios::dataset::detail

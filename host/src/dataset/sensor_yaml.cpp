@@ -13,15 +13,18 @@ namespace crvios::dataset::detail {
 
 namespace {
 
-// yaml-cpp speaks YAML 1.2 and refuses OpenCV's "%YAML:1.0" directive. The
-// line is blanked rather than removed so that yaml-cpp's line numbers stay
-// those of the file.
-YAML::Node load(const std::string& path) {
+std::string read_text(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError::at(path, 0, "cannot open file for reading");
   std::stringstream buffer;
   buffer << in.rdbuf();
-  std::string text = buffer.str();
+  return buffer.str();
+}
+
+// yaml-cpp speaks YAML 1.2 and refuses OpenCV's "%YAML:1.0" directive. The
+// line is blanked rather than removed so that yaml-cpp's line numbers stay
+// those of the file.
+YAML::Node load(std::string text, const std::string& path) {
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // UTF-8 byte order mark
   if (text.rfind("%YAML", 0) == 0) {
     const size_t eol = text.find('\n');
@@ -152,8 +155,14 @@ class Reader {
 }  // namespace
 
 CameraCalibration read_camera_yaml(const std::string& path, const std::string& name) {
+  return parse_camera_yaml(read_text(path), path, name);
+}
+
+ImuCalibration read_imu_yaml(const std::string& path) { return parse_imu_yaml(read_text(path), path); }
+
+CameraCalibration parse_camera_yaml(const std::string& text, const std::string& path, const std::string& name) {
   try {
-    const Reader r(path, load(path));
+    const Reader r(path, load(text, path));
     r.expect_sensor_type("camera");
     CameraCalibration cam;
     cam.name = name;
@@ -200,9 +209,9 @@ CameraCalibration read_camera_yaml(const std::string& path, const std::string& n
   }
 }
 
-ImuCalibration read_imu_yaml(const std::string& path) {
+ImuCalibration parse_imu_yaml(const std::string& text, const std::string& path) {
   try {
-    const Reader r(path, load(path));
+    const Reader r(path, load(text, path));
     r.expect_sensor_type("imu");
     ImuCalibration imu;
     imu.T_b_i = r.transform("T_BS");

@@ -165,10 +165,7 @@ std::ifstream open_input(const std::string& path) {
   return in;
 }
 
-}  // namespace
-
-TrajectoryFormat detect_trajectory_format(const std::string& path) {
-  std::ifstream in = open_input(path);
+TrajectoryFormat detect_format(std::istream& in, const std::string& path) {
   std::string line;
   while (std::getline(in, line)) {
     const std::string t = trim(line);
@@ -178,17 +175,12 @@ TrajectoryFormat detect_trajectory_format(const std::string& path) {
   throw InputError::at(path, 0, "no pose in trajectory file (only comments or empty lines)");
 }
 
-Trajectory read_trajectory(const std::string& path, const ReadOptions& options, ReadReport* report) {
-  return read_trajectory(path, detect_trajectory_format(path), options, report);
-}
-
-Trajectory read_trajectory(const std::string& path, TrajectoryFormat format, const ReadOptions& options,
-                           ReadReport* report) {
+Trajectory read_poses(std::istream& in, const std::string& path, TrajectoryFormat format, const ReadOptions& options,
+                      ReadReport* report) {
   ReadReport local;
   ReadReport& rep = report ? *report : local;
   rep = ReadReport{};
   rep.format = format;
-  std::ifstream in = open_input(path);
   Trajectory out;
   std::string line;
   long line_no = 0;
@@ -232,6 +224,31 @@ Trajectory read_trajectory(const std::string& path, TrajectoryFormat format, con
   if (in.bad()) throw InputError::at(path, line_no, "read error");
   if (out.empty()) throw InputError::at(path, 0, "no pose in trajectory file");
   return out;
+}
+
+}  // namespace
+
+TrajectoryFormat detect_trajectory_format(const std::string& path) {
+  std::ifstream in = open_input(path);
+  return detect_format(in, path);
+}
+
+Trajectory read_trajectory(const std::string& path, const ReadOptions& options, ReadReport* report) {
+  return read_trajectory(path, detect_trajectory_format(path), options, report);
+}
+
+Trajectory read_trajectory(const std::string& path, TrajectoryFormat format, const ReadOptions& options,
+                           ReadReport* report) {
+  std::ifstream in = open_input(path);
+  return read_poses(in, path, format, options, report);
+}
+
+Trajectory read_trajectory_text(const std::string& text, const std::string& name, const ReadOptions& options,
+                                ReadReport* report) {
+  std::istringstream detect(text);
+  const TrajectoryFormat format = detect_format(detect, name);
+  std::istringstream in(text);
+  return read_poses(in, name, format, options, report);
 }
 
 std::string format_tum_time(int64_t t_ns) {

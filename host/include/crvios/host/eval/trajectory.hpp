@@ -57,6 +57,10 @@ struct ReadReport {
 Trajectory read_trajectory(const std::string& path, const ReadOptions& options = {}, ReadReport* report = nullptr);
 Trajectory read_trajectory(const std::string& path, TrajectoryFormat format, const ReadOptions& options = {},
                            ReadReport* report = nullptr);
+/// The same from a file's text (the fuzz harnesses); `name` stands for the
+/// file in messages.
+Trajectory read_trajectory_text(const std::string& text, const std::string& name, const ReadOptions& options = {},
+                                ReadReport* report = nullptr);
 
 /// "1403715529.112143517" from 1403715529112143517 (ns precision, sign kept).
 std::string format_tum_time(int64_t t_ns);

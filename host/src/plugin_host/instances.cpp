@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "crvios/host/error.hpp"
 #include "crvios/host/plugin_host/plugin_library.hpp"
 
 namespace crvios::plugin_host {
@@ -32,9 +33,12 @@ std::string fixed_string(const char* s, size_t capacity) {
 }
 
 template <class V>
-std::vector<crvios_param_info> read_params(const V* raw) {
+std::vector<crvios_param_info> read_params(const V* raw, const std::string& plugin_id, uint32_t max_count) {
   std::vector<crvios_param_info> out;
   const uint32_t count = raw->param_count(raw);
+  if (count > max_count)
+    throw PluginError("plugin '" + plugin_id + "': param_count returned " + std::to_string(count) +
+                      ", more than the " + std::to_string(max_count) + " parameters a host reads");
   for (uint32_t i = 0; i < count; ++i) {
     crvios_param_info info{};
     info.struct_size = sizeof info;
@@ -102,7 +106,7 @@ void InstanceBase<Raw>::reset() {
 
 template <class Raw>
 std::vector<crvios_param_info> InstanceBase<Raw>::params() const {
-  return read_params(raw_);
+  return read_params(raw_, plugin_id_, kMaxParams);
 }
 template <class Raw>
 int32_t InstanceBase<Raw>::param_get(const std::string& id, double* value) const {

@@ -249,6 +249,15 @@ void apply_override(Profile& profile, const std::string& assignment) {
   const size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0 || eq + 1 == assignment.size())
     throw InputError("--set " + assignment + ": expected id=value or policy:id=value");
+  // The id becomes a key of the profile written to the run folder, whose
+  // JSON writer throws on text that is not UTF-8: the run would fail late,
+  // with the json library's message (tests/fuzz/corpus/profile/regression-*).
+  try {
+    (void)json(assignment).dump();
+  } catch (const json::type_error&) {
+    throw InputError("--set " + json(assignment).dump(-1, ' ', false, json::error_handler_t::replace) +
+                     ": not valid UTF-8 text; expected id=value or policy:id=value");
+  }
   std::string target = assignment.substr(0, eq);
   const std::string value_text = assignment.substr(eq + 1);
   errno = 0;

@@ -256,6 +256,23 @@ TEST_CASE("--set overrides estimator and policy parameters") {
   }
 }
 
+TEST_CASE("--set refuses an assignment that is not UTF-8, and keeps the profile writable") {
+  Profile p;
+  REQUIRE(issues_of(R"({"name": "m", "estimator": {"plugin": "x"}})", &p).empty());
+  try {
+    crvios::profile::apply_override(p, "\xff\xfe=1");
+    FAIL("expected InputError");
+  } catch (const crvios::InputError& e) {
+    CHECK(std::string(e.what()).find("not valid UTF-8") != std::string::npos);
+  }
+  CHECK(p.estimator.params.empty());
+  // Valid UTF-8 outside ASCII is no encoding problem (the param check
+  // reports an unknown id later).
+  crvios::profile::apply_override(p, "caf\xc3\xa9=2");
+  CHECK(p.estimator.params.at("caf\xc3\xa9") == 2);
+  CHECK_NOTHROW((void)p.resolved().dump());
+}
+
 namespace {
 crvios_param_info info(const char* id, double lo, double hi, double def, bool integer) {
   crvios_param_info p{};

@@ -38,12 +38,18 @@ ParamDescriptor to_descriptor(const crvios_param_info& info);
 template <class Raw>
 class InstanceBase {
  public:
+  /// Most parameters the host reads from one instance. A count beyond it
+  /// is a broken plugin (a garbage or uninitialized count would otherwise
+  /// have the host call param_info billions of times and keep every answer).
+  static constexpr uint32_t kMaxParams = 4096;
+
   explicit operator bool() const { return raw_ != nullptr; }
   const std::string& plugin_id() const { return plugin_id_; }
   const Raw* raw() const { return raw_; }
   const std::shared_ptr<const PluginLibrary>& library() const { return library_; }
 
   /// All parameter descriptors (struct_size set to the host's size).
+  /// Throws crvios::PluginError when param_count exceeds kMaxParams.
   std::vector<crvios_param_info> params() const;
   int32_t param_get(const std::string& id, double* value) const;
   /// Current value, nullopt when the plugin refuses the get.

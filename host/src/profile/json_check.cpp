@@ -222,6 +222,25 @@ std::optional<json> parse_json_text(const std::string& text, const std::string& 
     issues.push_back(Issue{file + ":" + std::to_string(line) + ":" + std::to_string(column), "",
                            "JSON syntax error: " + what});
     return std::nullopt;
+  } catch (const json::out_of_range& e) {
+    // A number beyond a double (1e400) is reported as out_of_range, which
+    // carries no position: find the number the message quotes.
+    std::string what = e.what();
+    const size_t open = what.find('\'');
+    const size_t close = open == std::string::npos ? open : what.find('\'', open + 1);
+    std::string where = file;
+    if (close != std::string::npos) {
+      const size_t at = text.find(what.substr(open + 1, close - open - 1));
+      if (at != std::string::npos) {
+        long line = 0, column = 0;
+        line_column(text, at + 1, line, column);
+        where += ":" + std::to_string(line) + ":" + std::to_string(column);
+      }
+    }
+    const size_t bracket = what.find("] ");
+    if (bracket != std::string::npos) what = what.substr(bracket + 2);
+    issues.push_back(Issue{where, "", "JSON number out of range: " + what + " (expected a number a double can hold)"});
+    return std::nullopt;
   }
 }
 

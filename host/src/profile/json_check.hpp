@@ -49,8 +49,8 @@ class Checker {
   std::vector<Issue>& issues_;
 };
 
-/// Parses JSON text. On a syntax error adds one issue "file:line:column"
-/// and returns nullopt; duplicate keys are issues too (the document is still
+/// Parses JSON text. On a syntax error or a number beyond a double adds one
+/// issue "file:line:column" and returns nullopt; duplicate keys are issues too (the document is still
 /// returned, the later value winning as in nlohmann::json).
 std::optional<nlohmann::json> parse_json_text(const std::string& text, const std::string& file,
                                               std::vector<Issue>& issues);

@@ -188,6 +188,14 @@ TEST_CASE("JSON syntax errors give file:line:column") {
   CHECK(empty[0].str().find("JSON syntax error") != std::string::npos);
 }
 
+TEST_CASE("a number beyond a double is an issue with its line and column, not a json exception") {
+  const auto issues = issues_of("{\n  \"name\": \"m\",\n  \"player\": {\"rate\": 1e400}\n}\n");
+  REQUIRE(issues.size() == 1);
+  CHECK(issues[0].file == "test.json:3:22");  // the column of its first digit
+  CHECK(issues[0].message.find("JSON number out of range") == 0);
+  CHECK(issues[0].message.find("'1e400'") != std::string::npos);
+}
+
 TEST_CASE("duplicate keys are errors with their path") {
   const auto issues =
       issues_of(R"({"name": "m", "estimator": {"plugin": "x"}, "policies": [{"plugin": "a", "plugin": "b"}]})");

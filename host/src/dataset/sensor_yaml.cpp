@@ -14,11 +14,9 @@ void expect_sensor_type(const YamlMap& r, const char* type) {
     r.fail(n, "sensor_type", std::string("expected '") + type + "', found '" + (n.IsScalar() ? n.Scalar() : "?") + "'");
 }
 
-}  // namespace
-
-CameraCalibration read_camera_yaml(const std::string& path, const std::string& name) {
+CameraCalibration camera_from(const YAML::Node& root, const std::string& path, const std::string& name) {
   try {
-    const YamlMap r(path, load_yaml_map(path));
+    const YamlMap r(path, root);
     expect_sensor_type(r, "camera");
     CameraCalibration cam;
     cam.name = name;
@@ -31,9 +29,9 @@ CameraCalibration read_camera_yaml(const std::string& path, const std::string& n
   }
 }
 
-ImuCalibration read_imu_yaml(const std::string& path) {
+ImuCalibration imu_from(const YAML::Node& root, const std::string& path) {
   try {
-    const YamlMap r(path, load_yaml_map(path));
+    const YamlMap r(path, root);
     expect_sensor_type(r, "imu");
     ImuCalibration imu;
     imu.T_b_i = r.transform_rows_cols_data("T_BS");
@@ -44,6 +42,22 @@ ImuCalibration read_imu_yaml(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw InputError::at(path, e.mark.line + 1, "unexpected YAML structure: " + e.msg);
   }
+}
+
+}  // namespace
+
+CameraCalibration read_camera_yaml(const std::string& path, const std::string& name) {
+  return camera_from(load_yaml_map(path), path, name);
+}
+
+ImuCalibration read_imu_yaml(const std::string& path) { return imu_from(load_yaml_map(path), path); }
+
+CameraCalibration parse_camera_yaml(const std::string& text, const std::string& path, const std::string& name) {
+  return camera_from(parse_yaml_map(text, path), path, name);
+}
+
+ImuCalibration parse_imu_yaml(const std::string& text, const std::string& path) {
+  return imu_from(parse_yaml_map(text, path), path);
 }
 
 }  // namespace crvios::dataset::detail

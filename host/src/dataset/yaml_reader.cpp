@@ -14,7 +14,10 @@ YAML::Node load_yaml_map(const std::string& path) {
   if (!in) throw InputError::at(path, 0, "cannot open file for reading");
   std::stringstream buffer;
   buffer << in.rdbuf();
-  std::string text = buffer.str();
+  return parse_yaml_map(buffer.str(), path);
+}
+
+YAML::Node parse_yaml_map(std::string text, const std::string& path) {
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
   // Blanked rather than removed, so that yaml-cpp's line numbers stay those
   // of the file.

@@ -17,6 +17,8 @@ namespace crvios::dataset::detail {
 /// yaml-cpp refuses) and a UTF-8 byte order mark are accepted. Throws
 /// InputError with the file and line.
 YAML::Node load_yaml_map(const std::string& path);
+/// The same from the file's text; `path` names it in messages.
+YAML::Node parse_yaml_map(std::string text, const std::string& path);
 
 /// A mapping of a YAML file. Keys are reported with the path of the
 /// mapping: "cam1.intrinsics" for the key intrinsics of child("cam1").

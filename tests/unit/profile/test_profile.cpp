@@ -188,6 +188,14 @@ TEST_CASE("JSON syntax errors give file:line:column") {
   CHECK(empty[0].str().find("JSON syntax error") != std::string::npos);
 }
 
+TEST_CASE("a number beyond a double is an issue with its line and column, not a json exception") {
+  const auto issues = issues_of("{\n  \"name\": \"m\",\n  \"player\": {\"rate\": 1e400}\n}\n");
+  REQUIRE(issues.size() == 1);
+  CHECK(issues[0].file == "test.json:3:22");  // the column of its first digit
+  CHECK(issues[0].message.find("JSON number out of range") == 0);
+  CHECK(issues[0].message.find("'1e400'") != std::string::npos);
+}
+
 TEST_CASE("duplicate keys are errors with their path") {
   const auto issues =
       issues_of(R"({"name": "m", "estimator": {"plugin": "x"}, "policies": [{"plugin": "a", "plugin": "b"}]})");
@@ -254,6 +262,23 @@ TEST_CASE("--set overrides estimator and policy parameters") {
   } catch (const crvios::InputError& e) {
     CHECK(std::string(e.what()).find("did you mean 'delta_thresholds'?") != std::string::npos);
   }
+}
+
+TEST_CASE("--set refuses an assignment that is not UTF-8, and keeps the profile writable") {
+  Profile p;
+  REQUIRE(issues_of(R"({"name": "m", "estimator": {"plugin": "x"}})", &p).empty());
+  try {
+    crvios::profile::apply_override(p, "\xff\xfe=1");
+    FAIL("expected InputError");
+  } catch (const crvios::InputError& e) {
+    CHECK(std::string(e.what()).find("not valid UTF-8") != std::string::npos);
+  }
+  CHECK(p.estimator.params.empty());
+  // Valid UTF-8 outside ASCII is no encoding problem (the param check
+  // reports an unknown id later).
+  crvios::profile::apply_override(p, "caf\xc3\xa9=2");
+  CHECK(p.estimator.params.at("caf\xc3\xa9") == 2);
+  CHECK_NOTHROW((void)p.resolved().dump());
 }
 
 namespace {

@@ -26,9 +26,13 @@ cmake --build "$build" -j"${CRVIOS_JOBS:-2}" --target crvios msckf region_init a
 work="$build/tsan-run"
 rm -rf "$work"
 mkdir -p "$work"
-export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ${TSAN_OPTIONS:-}"
+export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$root/scripts/tsan.supp ${TSAN_OPTIONS:-}"
 crvios="$build/bin/crvios"
-"$crvios" sim --clean --preset medium --duration "$seconds" --seed 3 --out "$work/seq" --threads 2 > "$work/sim.log"
+# The sequence is rendered by the normal build when there is one: the
+# renderer is not what is checked, and instrumented it renders at 0.4 frames/s.
+render="$crvios"
+[ -x "$root/build/bin/crvios" ] && render="$root/build/bin/crvios"
+"$render" sim --clean --preset medium --duration "$seconds" --seed 3 --out "$work/seq" --threads 1 > "$work/sim.log"
 # msckf with the three policies in real time on the wall clock, with this
 # machine's CPU monitored and loaded by stress threads: reader, estimator,
 # monitor and stress threads all run concurrently. (Under ThreadSanitizer

@@ -17,6 +17,14 @@ option(CRVIOS_WERROR "Treat warnings as errors" OFF)
 option(CRVIOS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CRVIOS_SANITIZE_THREAD "Build with ThreadSanitizer (scripts/tsan.sh)" OFF)
 option(CRVIOS_BUILD_TESTS "Build the tests" ON)
+# "lines" (-g1: line tables, enough for backtraces and sanitizer reports) is what
+# scripts/test.sh builds with: full DWARF costs a quarter to a third of the compile
+# time of the template-heavy sources and ten times the object size.
+set(CRVIOS_DEBUG_INFO "full" CACHE STRING "Debug information: full (-g) or lines (-g1)")
+set_property(CACHE CRVIOS_DEBUG_INFO PROPERTY STRINGS full lines)
+if(NOT CRVIOS_DEBUG_INFO MATCHES "^(full|lines)$")
+  message(FATAL_ERROR "CRVIOS_DEBUG_INFO must be full or lines, not '${CRVIOS_DEBUG_INFO}'")
+endif()
 
 include(GNUInstallDirs)
 include(cmake/CrviosWarnings.cmake)
@@ -30,6 +38,10 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CRVIOS_PLUGIN_OUTPUT_DIR ${CMAKE_BINARY_DIR}/lib/crvios/plugins)
 set(CRVIOS_PLUGIN_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/crvios/plugins)
 
+if(CRVIOS_DEBUG_INFO STREQUAL "lines")
+  # After CMAKE_<LANG>_FLAGS_<CONFIG> on the command line, so it overrides their -g.
+  add_compile_options(-g1)
+endif()
 if(CRVIOS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

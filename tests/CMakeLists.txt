@@ -1,6 +1,26 @@
 # Tests. Unit tests: one doctest executable per folder tests/unit/<module>/,
 # registered with ctest under the label "unit". Other folders (conformance,
 # e2e, test plugins ...) add themselves through their own CMakeLists.txt.
+# On a clean clone ctest has no timing history and starts tests in definition
+# order, so a long test started last stretches the run on 2 cores. COST makes
+# the long ones start first: seconds of the normal build on a 2-core machine
+# (ctest's own CTestCostData); a rough order is all that matters. Every test
+# definition calls crvios_test_cost(NAME) after its other properties.
+set(CRVIOS_TEST_COSTS
+  unit.vins 49 unit.msckf 48 unit.sim 36 bench.smoke 28 unit.bench 23
+  conformance.vins 21 conformance.msckf 18 unit.plot 16 unit.kalibr 14
+  conformance.glue_example 13 conformance.c_examples 11 conformance.broken_fixtures 10
+  unit.realism 9 conformance.external_plugin 8 unit.estimator_common 5
+  CACHE INTERNAL "test name, cost pairs")
+function(crvios_test_cost test_name)
+  list(FIND CRVIOS_TEST_COSTS ${test_name} at)
+  if(at GREATER_EQUAL 0)
+    math(EXPR at "${at} + 1")
+    list(GET CRVIOS_TEST_COSTS ${at} cost)
+    set_tests_properties(${test_name} PROPERTIES COST ${cost})
+  endif()
+endfunction()
+
 add_library(crvios_doctest_main STATIC ${CMAKE_CURRENT_SOURCE_DIR}/doctest_main.cpp)
 target_link_libraries(crvios_doctest_main PUBLIC doctest::doctest)
 
@@ -27,7 +47,8 @@ foreach(module ${unit_dirs})
         CRVIOS_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
       crvios_warnings(test_${module})
       add_test(NAME unit.${module} COMMAND test_${module})
-      set_tests_properties(unit.${module} PROPERTIES LABELS unit)
+      set_tests_properties(unit.${module} PROPERTIES LABELS unit TIMEOUT 900)
+      crvios_test_cost(unit.${module})
     endif()
   endif()
 endforeach()
@@ -37,3 +58,4 @@ foreach(child ${children})
   get_filename_component(dir ${child} DIRECTORY)
   add_subdirectory(${dir})
 endforeach()
+

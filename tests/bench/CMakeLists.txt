@@ -6,3 +6,4 @@ add_test(NAME bench.smoke
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_smoke.py $<TARGET_FILE:crvios>
           ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/smoke)
 set_tests_properties(bench.smoke PROPERTIES LABELS bench TIMEOUT 300)
+crvios_test_cost(bench.smoke)

@@ -31,6 +31,7 @@ function(crvios_add_conformance_tests)
   foreach(t ${plugin_targets})
     add_test(NAME conformance.${t} COMMAND crvios conformance $<TARGET_FILE:${t}> --timeout 60)
     set_tests_properties(conformance.${t} PROPERTIES LABELS conformance TIMEOUT 1200)
+    crvios_test_cost(conformance.${t})
   endforeach()
   message(STATUS "crvios: conformance tests for plugin libraries: ${plugin_targets}")
 endfunction()
@@ -42,6 +43,7 @@ add_test(NAME conformance.broken_fixtures
           ${broken_dir}/crvios_broken.so ${broken_dir}/crvios_abi2_only.so
           ${broken_dir}/crvios_broken_policy.so)
 set_tests_properties(conformance.broken_fixtures PROPERTIES LABELS conformance TIMEOUT 600)
+crvios_test_cost(conformance.broken_fixtures)
 
 add_test(NAME conformance.cli
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.py $<TARGET_FILE:crvios> ${broken_dir})

@@ -1,4 +1,5 @@
 #include <doctest/doctest.h>
+#include <sched.h>
 
 #include <vector>
 
@@ -154,10 +155,27 @@ TEST_CASE("virtual monitor: deterministic for the same inputs") {
 }
 
 TEST_CASE("proc monitor: real usage in range; pinning") {
+  // Pin to a CPU this process may use: CPU 0 is not always in the allowed set
+  // (taskset, cgroups, CI runners); the affinity is restored for later tests.
+  cpu_set_t allowed;
+  REQUIRE(sched_getaffinity(0, sizeof(allowed), &allowed) == 0);
+  int first_allowed = -1;
+  for (int c = 0; c < CPU_SETSIZE && first_allowed < 0; ++c)
+    if (CPU_ISSET(c, &allowed)) first_allowed = c;
+  REQUIRE(first_allowed >= 0);
+  struct RestoreAffinity {
+    cpu_set_t set;
+    ~RestoreAffinity() { sched_setaffinity(0, sizeof(set), &set); }
+  } restore{allowed};
+
   ResourceSettings s;
-  s.core = 0;
+  s.core = first_allowed;
   auto m = ResourceMonitor::create(s);
   CHECK(m->pin_current_thread());
+  cpu_set_t pinned;
+  REQUIRE(sched_getaffinity(0, sizeof(pinned), &pinned) == 0);
+  CHECK(CPU_COUNT(&pinned) == 1);
+  CHECK(CPU_ISSET(first_allowed, &pinned));
   volatile double x = 0;
   for (int i = 0; i < 2000000; ++i) x = x + 1e-9 * i;
   auto first = m->poll(kT0, 0);

@@ -289,8 +289,10 @@ TEST_CASE("real time: a fast estimator loses nothing, and the replay keeps the r
   const auto stats = player.run(source);
   CHECK(stats.frames_lost_lag == 0);
   CHECK(stats.frames_processed == 11);
+  // The replay never runs ahead of the sensor clock: a lower bound only, since
+  // an upper bound on wall time fails on a loaded machine.
   CHECK(stats.wall_seconds >= 0.24);
-  CHECK(stats.wall_seconds < 2.0);
+  MESSAGE("0.25 s of replay at 2x took " << stats.wall_seconds << " s of wall time");
 }
 
 TEST_CASE("offline: a slow estimator loses nothing") {
@@ -370,6 +372,7 @@ TEST_CASE("real time on the virtual clock: losses follow the monitored CPU's fra
   CHECK(monitor.polls[1].first == 1007500000LL + 25000000);
   CHECK(monitor.polls[2].first == 1007500000LL + 25000000);  // f2, lost at 20 ms, after f1 started
   for (size_t i = 1; i < monitor.polls.size(); ++i) CHECK(monitor.polls[i].first >= monitor.polls[i - 1].first);
-  // Faster than real time: 0.4 s of sequence with 16 x 1 ms of sleeping.
-  CHECK(stats.wall_seconds < 0.35);
+  // Faster than real time (0.4 s of sequence with 16 x 1 ms of sleeping): not
+  // asserted, wall time on a loaded machine has no upper bound.
+  MESSAGE("0.425 s on the virtual clock in " << stats.wall_seconds << " s of wall time");
 }

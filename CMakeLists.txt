@@ -59,6 +59,7 @@ add_subdirectory(libs/core)
 add_subdirectory(plugins)
 add_subdirectory(policies)
 add_subdirectory(host)
+add_subdirectory(ros)
 
 if(CRVIOS_BUILD_TESTS)
   enable_testing()

@@ -1,8 +1,11 @@
-// crvios run PROFILE.json --dataset DIR [--calib camchain-imucam.yaml [--imu imu.yaml]] [--out DIR]
+// crvios run PROFILE.json --dataset DIR|FILE.bag [--calib camchain-imucam.yaml [--imu imu.yaml] | --calib DIR]
+//     [--out DIR]
 //     [--groundtruth FILE] [--set id=value]...
+#include <filesystem>
 #include <iostream>
 
 #include "command.hpp"
+#include "crvios/host/error.hpp"
 #include "crvios/host/profile/profile.hpp"
 #include "crvios/host/run/run.hpp"
 
@@ -26,7 +29,17 @@ int run_command(const RunArgs& args) {
   options.dataset = args.dataset;
   options.out_dir = args.out;
   if (!args.groundtruth.empty()) options.groundtruth = args.groundtruth;
-  options.kalibr_camchain = args.calib;
+  // --calib FILE: Kalibr's camchain; --calib DIR: EuRoC sensor.yaml files
+  // (what calibrates a bag, which has none of its own).
+  std::error_code ec;
+  if (!args.calib.empty() && std::filesystem::is_directory(args.calib, ec)) {
+    options.calibration_dir = args.calib;
+    if (!args.imu.empty())
+      throw crvios::InputError("--imu " + args.imu + ": a Kalibr imu.yaml goes with a Kalibr camchain (--calib FILE); " +
+                               args.calib + " is a folder of sensor.yaml files, which calibrate the IMU too");
+  } else {
+    options.kalibr_camchain = args.calib;
+  }
   options.kalibr_imu = args.imu;
   options.progress = !args.quiet;
   const crvios::run::RunResult result = crvios::run::run_profile(profile, options);
@@ -54,13 +67,16 @@ int run_command(const RunArgs& args) {
 
 CRVIOS_COMMAND(10, [](CLI::App& app) -> std::function<int()> {
   auto args = std::make_shared<RunArgs>();
-  CLI::App* sub = app.add_subcommand("run", "Run a profile on a EuRoC-format dataset folder");
+  CLI::App* sub = app.add_subcommand("run", "Run a profile on a EuRoC-format dataset folder or a ROS 1 bag");
   sub->add_option("profile", args->profile, "Profile JSON file")->required();
-  sub->add_option("--dataset", args->dataset, "Dataset folder (holding mav0/)")->required();
+  sub->add_option("--dataset", args->dataset, "Dataset folder (holding mav0/), or a ROS 1 bag (*.bag; topics from the profile's dataset.topics, "
+                  "calibration from --calib)")
+      ->required();
   CLI::Option* calib = sub->add_option(
       "--calib", args->calib,
       "Kalibr camchain-imucam.yaml instead of the cameras' sensor.yaml (its timeshift_cam_imu is applied: "
-      "t_imu = t_cam + shift)");
+      "t_imu = t_cam + shift), or a folder of EuRoC sensor.yaml files (cam0/, cam1/, imu0/, or mav0/ of them); a bag "
+      "needs one of the two");
   sub->add_option("--imu", args->imu,
                   "Kalibr imu.yaml (noise densities, random walks, update_rate); without it they come from "
                   "imu0/sensor.yaml")

@@ -33,7 +33,8 @@ const std::vector<std::string> kTopKeys = {"$schema", "name",          "descript
                                            "divergence"};
 const std::vector<std::string> kPluginKeys = {"plugin", "params", "config"};
 const std::vector<std::string> kPlayerKeys = {"mode", "rate", "queue_size", "clock"};
-const std::vector<std::string> kDatasetKeys = {"cameras"};
+const std::vector<std::string> kDatasetKeys = {"cameras", "topics"};
+const std::vector<std::string> kTopicKeys = {"cam0", "cam1", "imu", "groundtruth"};
 const std::vector<std::string> kDivergenceKeys = {"enabled",          "action",               "max_speed_mps",
                                                   "step_tolerance_m", "max_position_sigma_m", "max_resets"};
 const std::vector<std::string> kOutputKeys = {"progress"};
@@ -107,6 +108,29 @@ void parse_divergence(Checker& check, const json& j, DivergenceSettings& out) {
   if (auto v = check.integer(j, path, "max_resets", 0, 100000)) out.max_resets = static_cast<int>(*v);
 }
 
+void parse_topics(Checker& check, const json& j, DatasetTopics& out) {
+  const std::string path = "/dataset/topics";
+  if (!check.object(j, path, kTopicKeys)) return;
+  auto topic = [&](const char* key, std::string& value, bool may_be_empty) {
+    const auto name = check.string(j, path, key);
+    if (!name) return;
+    // ROS names: a leading '/' (global, as rosbag stores them), then
+    // [A-Za-z0-9_/]; anything else is no topic a bag can hold.
+    static const std::regex kTopic("/[A-Za-z0-9_/]*[A-Za-z0-9_]");
+    if ((!may_be_empty || !name->empty()) && !std::regex_match(*name, kTopic)) {
+      check.error(child_path(path, key), "expected a global ROS topic name such as \"/cam0/image_raw\"" +
+                                             std::string(may_be_empty ? " (or \"\" for EuRoC's ground truth topics)" : "") +
+                                             ", found " + describe(j.at(key)));
+      return;
+    }
+    value = *name;
+  };
+  topic("cam0", out.cam0, false);
+  topic("cam1", out.cam1, false);
+  topic("imu", out.imu, false);
+  topic("groundtruth", out.groundtruth, true);
+}
+
 void parse_document(Checker& check, const json& j, const fs::path& base_dir, Profile& p) {
   if (!check.object(j, "", kTopKeys, {"name", "estimator"})) return;
   if (auto name = check.string(j, "", "name")) {
@@ -145,6 +169,7 @@ void parse_document(Checker& check, const json& j, const fs::path& base_dir, Pro
   if (j.contains("divergence")) parse_divergence(check, j.at("divergence"), p.divergence);
   if (j.contains("dataset") && check.object(j.at("dataset"), "/dataset", kDatasetKeys)) {
     if (auto c = check.integer(j.at("dataset"), "/dataset", "cameras", 1, 2)) p.dataset.cameras = static_cast<int>(*c);
+    if (j.at("dataset").contains("topics")) parse_topics(check, j.at("dataset").at("topics"), p.dataset.topics);
   }
   if (j.contains("plugin_dirs")) {
     const json& dirs = j.at("plugin_dirs");
@@ -193,7 +218,12 @@ json Profile::resolved() const {
                        {"step_tolerance_m", divergence.step_tolerance_m},
                        {"max_position_sigma_m", divergence.max_position_sigma_m},
                        {"max_resets", divergence.max_resets}};
-  out["dataset"] = {{"cameras", dataset.cameras}};
+  out["dataset"] = {{"cameras", dataset.cameras},
+                    {"topics",
+                     {{"cam0", dataset.topics.cam0},
+                      {"cam1", dataset.topics.cam1},
+                      {"imu", dataset.topics.imu},
+                      {"groundtruth", dataset.topics.groundtruth}}}};
   out["plugin_dirs"] = json::array();
   for (const auto& d : plugin_dirs) out["plugin_dirs"].push_back(d.string());
   out["output"] = {{"progress", output.progress}};

@@ -1,14 +1,14 @@
-// The EuRoC dataset reader as a player source.
+// A dataset sequence (an ASL folder, a ROS bag) as a player source.
 #pragma once
 
-#include "crvios/host/dataset/euroc.hpp"
+#include "crvios/host/dataset/sequence.hpp"
 #include "crvios/host/run/player.hpp"
 
 namespace crvios::run::detail {
 
 class EurocSource : public SensorSource {
  public:
-  explicit EurocSource(dataset::EurocDataset& dataset) : dataset_(dataset) {}
+  explicit EurocSource(dataset::Sequence& dataset) : dataset_(dataset) {}
   bool next(SensorEvent& out) override;
   size_t frame_count() const override { return dataset_.frame_count(); }
   /// Frames come with images_deferred: decoded here, on the estimator
@@ -16,7 +16,7 @@ class EurocSource : public SensorSource {
   bool load_images(SensorEvent& event, std::string& error) override;
 
  private:
-  dataset::EurocDataset& dataset_;
+  dataset::Sequence& dataset_;
   dataset::Event event_;
 };
 

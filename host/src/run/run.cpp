@@ -4,11 +4,12 @@
 #include <ctime>
 #include <system_error>
 
-#include "crvios/host/dataset/euroc.hpp"
+#include "crvios/host/dataset/sequence.hpp"
 #include "crvios/host/error.hpp"
 #include "crvios/host/eval/ate.hpp"
 #include "crvios/host/eval/trajectory.hpp"
 #include "crvios/host/resources/monitor.hpp"
+#include "crvios/host/run/player_setup.hpp"
 #include "crvios/host/run/profile_plugins.hpp"
 #include "crvios/host/run/progress.hpp"
 #include "crvios/host/run/run_log.hpp"
@@ -151,6 +152,14 @@ json ate_json(const fs::path& gt_path, const fs::path& est_path) {
   return out;
 }
 
+/// Ground truth a sequence holds in memory (a bag's topic), as a file for the ATE.
+fs::path write_groundtruth(const std::vector<dataset::GroundTruthPose>& poses, const fs::path& path) {
+  eval::Trajectory trajectory;
+  for (const dataset::GroundTruthPose& pose : poses) trajectory.push_back({pose.t_ns, pose.p_w_i, pose.q_w_i});
+  eval::write_tum(path.string(), trajectory);
+  return path;
+}
+
 }  // namespace
 
 RunResult run_profile(const profile::Profile& profile, const RunOptions& options) {
@@ -158,17 +167,15 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   open_options.cameras = profile.dataset.cameras;
   open_options.kalibr_camchain = options.kalibr_camchain.string();
   open_options.kalibr_imu = options.kalibr_imu.string();
-  dataset::EurocDataset data = dataset::EurocDataset::open(options.dataset.string(), open_options);
+  open_options.calibration_dir = options.calibration_dir.string();
+  open_options.topics = {profile.dataset.topics.cam0, profile.dataset.topics.cam1, profile.dataset.topics.imu,
+                         profile.dataset.topics.groundtruth};
+  const std::unique_ptr<dataset::Sequence> sequence = dataset::open_sequence(options.dataset.string(), open_options);
+  dataset::Sequence& data = *sequence;
   const crvios_calibration calibration = data.calibration().to_abi();
 
   plugin_host::PluginRegistry registry = make_registry(profile);
-  std::vector<profile::Issue> issues;
-  ProfilePlugins plugins = create_profile_plugins(profile, registry, calibration, issues);
-  if (!issues.empty()) {
-    std::string message = "profile " + profile.file.string() + " cannot run:";
-    for (const auto& i : issues) message += "\n  " + i.str();
-    throw InputError(message);
-  }
+  ProfilePlugins plugins = create_profile_plugins_or_throw(profile, registry, calibration);
   std::unique_ptr<resources::ResourceMonitor> monitor = resources::ResourceMonitor::create(profile.resources);
 
   RunResult result;
@@ -187,6 +194,7 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["dataset"] = options.dataset.string();
   if (options.kalibr_camchain.empty()) {
     summary["calibration"] = {{"source", "sensor.yaml"}};
+    if (!options.calibration_dir.empty()) summary["calibration"]["folder"] = options.calibration_dir.string();
   } else {
     summary["calibration"] = {{"source", "kalibr"}, {"camchain", options.kalibr_camchain.string()}};
     if (!options.kalibr_imu.empty()) summary["calibration"]["imu"] = options.kalibr_imu.string();
@@ -194,10 +202,7 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["player_mode"] = profile.player.mode == profile::PlayerMode::Realtime ? "realtime" : "offline";
   summary["player_rate"] = profile.player.rate;
   summary["queue_size"] = profile.player.queue_size;
-  const bool virtual_clock =
-      profile.player.mode == profile::PlayerMode::Realtime &&
-      (profile.player.clock == profile::PlayerClock::Virtual ||
-       (profile.player.clock == profile::PlayerClock::Auto && profile.resources.mode == resources::Mode::Virtual));
+  const bool virtual_clock = plays_virtual_clock(profile);
   if (profile.player.mode == profile::PlayerMode::Realtime) summary["player_clock"] = virtual_clock ? "virtual" : "wall";
 
   RunLog log(result.out_dir);
@@ -207,15 +212,8 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   RunObserver observer(log, progress, result.out_dir / "summary.json", summary, options.partial_summary_period_s,
                        options.observer);
 
-  PlayerConfig config;
-  config.mode = profile.player.mode;
-  config.rate = profile.player.rate;
-  config.queue_size = profile.player.queue_size;
-  config.frame_rate_hz = data.camera_rate_hz();
-  config.virtual_clock = virtual_clock;
-  config.divergence = profile.divergence;
-  config.make_estimator = [&] { return create_profile_estimator(profile, registry, calibration); };
-  Player player(plugins.estimator, plugins.policies, monitor.get(), config, &observer);
+  Player player(plugins.estimator, plugins.policies, monitor.get(),
+                make_player_config(profile, data.camera_rate_hz(), registry, calibration), &observer);
 
   const int64_t cpu_start = process_cpu_ns();
   detail::EurocSource source(data);
@@ -303,6 +301,7 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   std::optional<fs::path> gt = options.groundtruth;
   if (!gt) {
     if (auto p = data.groundtruth_path()) gt = fs::path(*p);
+    if (!data.groundtruth().empty()) gt = write_groundtruth(data.groundtruth(), result.out_dir / "groundtruth.tum");
   }
   if (gt) {
     summary.update(ate_json(*gt, result.out_dir / "trajectory.tum"));

@@ -60,8 +60,19 @@ struct DivergenceSettings {
   int max_resets = 10;
 };
 
+/// Topics of a ROS 1 bag (crvios run --dataset file.bag) and of the ROS node;
+/// EuRoC's names by default. An empty groundtruth topic: take the first of
+/// EuRoC's two (/leica/position, /vicon/firefly_sbx/firefly_sbx) the bag has.
+struct DatasetTopics {
+  std::string cam0 = "/cam0/image_raw";
+  std::string cam1 = "/cam1/image_raw";
+  std::string imu = "/imu0";
+  std::string groundtruth;
+};
+
 struct DatasetSettings {
   int cameras = 2;  ///< 1 (mono, cam0) or 2 (stereo)
+  DatasetTopics topics;
 };
 
 struct OutputSettings {

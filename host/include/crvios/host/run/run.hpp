@@ -14,7 +14,7 @@
 namespace crvios::run {
 
 struct RunOptions {
-  std::filesystem::path dataset;  ///< folder holding mav0/
+  std::filesystem::path dataset;  ///< folder holding mav0/, or a ROS 1 bag (*.bag)
   std::filesystem::path out_dir;  ///< "" = default_run_dir(profile.name)
   /// Ground truth (EuRoC csv or TUM) when the dataset has none of its own.
   std::optional<std::filesystem::path> groundtruth;
@@ -22,6 +22,9 @@ struct RunOptions {
   /// files, and optionally its imu.yaml (dataset::OpenOptions::kalibr_camchain).
   std::filesystem::path kalibr_camchain;
   std::filesystem::path kalibr_imu;
+  /// A folder of EuRoC sensor.yaml files instead of the dataset's own (a
+  /// bag has none; dataset::OpenOptions::calibration_dir).
+  std::filesystem::path calibration_dir;
   bool progress = true;  ///< allow the progress line (still only on a terminal)
   double partial_summary_period_s = 2.0;  ///< wall seconds between partial summary.json writes
   /// Told everything the run log is told, after it (on the player's

@@ -1,0 +1,165 @@
+"""crvios_ros end to end on the loopback interface: a short rendered
+sequence as a bag, roscore on 127.0.0.1 at a free port, crvios_ros on the
+msckf profile, `rosbag play` of the bag, `rosbag record` of the odometry;
+the recorded odometry's ATE against the ground truth, and the node's
+latency image -> odometry. argv: CRVIOS CRVIOS_ROS SOURCE_DIR WORK_DIR.
+Exit 0 pass, 1 fail, 77 skip (no roscore / rosbag on PATH)."""
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+import xmlrpc.client
+
+SKIP = 77
+
+PROFILE = {
+    "name": "msckf-ros-test",
+    "estimator": {"plugin": "msckf", "params": {"frontend.max_features": 150, "backend.max_iterations": 10,
+                                                "backend.window_size": 20}, "config": {}},
+    "policies": [],
+    "player": {"mode": "offline"},
+    "output": {"progress": False},
+}
+
+
+def fail(message):
+    print("FAIL: " + message)
+    sys.exit(1)
+
+
+def check(condition, message):
+    if not condition:
+        fail(message)
+    print("ok: " + message)
+
+
+def free_port():
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def run(cmd, env=None, timeout=120):
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+    print("$ " + " ".join(cmd) + "\n-> exit %d\nstdout: %s\nstderr: %s" % (p.returncode, p.stdout[-2000:], p.stderr[-2000:]))
+    return p
+
+
+def wait_for(predicate, what, timeout_s):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            if predicate():
+                return
+        except (OSError, xmlrpc.client.Error):
+            pass
+        time.sleep(0.2)
+    fail("timed out after %d s waiting for %s" % (timeout_s, what))
+
+
+def subscribed(master, topic):
+    code, _, state = master.getSystemState("/node_e2e")
+    return code == 1 and any(t == topic and nodes for t, nodes in state[1])
+
+
+def stop(process, name):
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+            fail(name + " did not stop within 30 s of SIGINT")
+
+
+def odometry_to_tum(bag_path, tum_path):
+    import rosbag  # python3-rosbag, installed with ROS
+    n = 0
+    with rosbag.Bag(bag_path) as bag, open(tum_path, "w") as out:
+        for _, msg, _ in bag.read_messages(topics=["/crvios_ros/odometry"]):
+            p, q = msg.pose.pose.position, msg.pose.pose.orientation
+            out.write("%d.%09d %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n" % (
+                msg.header.stamp.secs, msg.header.stamp.nsecs, p.x, p.y, p.z, q.x, q.y, q.z, q.w))
+            n += 1
+    return n
+
+
+def main():
+    crvios, crvios_ros, source, work = sys.argv[1:5]
+    for tool in ("roscore", "rosbag"):
+        if shutil.which(tool) is None:
+            print("skipped: %s not on PATH (install ROS 1 as ros/README.md says)" % tool)
+            return SKIP
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    data, bag = os.path.join(work, "data"), os.path.join(work, "seq.bag")
+    check(run([crvios, "sim", "--out", data, "--preset", "medium", "--duration", "6", "--seed", "7"],
+              timeout=200).returncode == 0, "crvios sim renders a 6 s sequence")
+    check(run([crvios, "asl2bag", data, bag]).returncode == 0, "crvios asl2bag writes the bag")
+    profile = os.path.join(work, "profile.json")
+    with open(profile, "w") as f:
+        json.dump(PROFILE, f)
+
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:%d" % port, ROS_IP="127.0.0.1",
+               ROS_HOME=os.path.join(work, "ros_home"), ROS_LOG_DIR=os.path.join(work, "ros_log"))
+    env.pop("ROS_HOSTNAME", None)
+    master = xmlrpc.client.ServerProxy(env["ROS_MASTER_URI"])
+    logs = {name: open(os.path.join(work, name + ".log"), "w") for name in ("roscore", "crvios_ros", "record")}
+    processes = []
+    try:
+        core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=logs["roscore"], stderr=subprocess.STDOUT)
+        processes.append((core, "roscore"))
+        wait_for(lambda: master.getSystemState("/node_e2e")[0] == 1, "roscore at " + env["ROS_MASTER_URI"], 30)
+        node = subprocess.Popen([crvios_ros, profile, "--calib", data, "--out", os.path.join(work, "run_ros")],
+                                env=env, stdout=logs["crvios_ros"], stderr=subprocess.STDOUT)
+        processes.insert(0, (node, "crvios_ros"))
+        record = subprocess.Popen(["rosbag", "record", "-O", os.path.join(work, "odometry.bag"), "/crvios_ros/odometry",
+                                   "__name:=node_e2e_record"], env=env, stdout=logs["record"], stderr=subprocess.STDOUT)
+        processes.insert(0, (record, "rosbag record"))
+        for topic in ("/imu0", "/cam0/image_raw", "/cam1/image_raw"):
+            wait_for(lambda: subscribed(master, topic), "crvios_ros to subscribe to " + topic, 60)
+        wait_for(lambda: subscribed(master, "/crvios_ros/odometry"), "rosbag record to subscribe", 30)
+        check(run(["rosbag", "play", "-q", "-d", "1", bag], env=env, timeout=120).returncode == 0,
+              "rosbag play plays the bag")
+        time.sleep(2)  # the last frames through the estimator and the recorder
+        for process, name in processes:
+            stop(process, name)
+        processes = []
+    finally:
+        for process, name in processes:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
+        for f in logs.values():
+            f.close()
+    with open(os.path.join(work, "crvios_ros.log")) as f:
+        node_log = f.read()
+    print("crvios_ros log (tail):\n" + node_log[-1500:])
+    check(node.returncode == 0, "crvios_ros exits 0 on SIGINT")
+    with open(os.path.join(work, "run_ros", "summary.json")) as f:
+        summary = json.load(f)
+    print("summary: " + json.dumps(summary))
+    check(summary["frames_total"] >= 100, "the node played the bag's frames (%d of 121)" % summary["frames_total"])
+    tum = os.path.join(work, "odometry.tum")
+    n = odometry_to_tum(os.path.join(work, "odometry.bag"), tum)
+    check(n >= 50, "%d odometry messages recorded" % n)
+    gt = os.path.join(data, "mav0", "state_groundtruth_estimate0", "data.csv")
+    p = run([crvios, "eval", "--gt", gt, "--est", tum, "--json"])
+    check(p.returncode == 0, "crvios eval on the recorded odometry")
+    ate = json.loads(p.stdout)
+    rmse = ate.get("ate", ate).get("trans_rmse_m") if isinstance(ate.get("ate", ate), dict) else None
+    print("eval: " + p.stdout)
+    check(rmse is not None and rmse < 0.1, "ATE of the recorded odometry %s m < 0.1 m" % rmse)
+    print("latency image -> odometry: median %.3f ms, p95 %.3f ms, max %.3f ms over %d frames" % (
+        summary["latency_ms_median"], summary["latency_ms_p95"], summary["latency_ms_max"], summary["poses_published"]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

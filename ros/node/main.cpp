@@ -83,6 +83,15 @@ Calibration read_calibration(const Args& a, int cameras, std::vector<std::string
   return parts.calibration;
 }
 
+/// The image callbacks (message_filters takes member functions).
+struct Feed {
+  ros_node::LiveSource& source;
+  void stereo(const sensor_msgs::ImageConstPtr& cam0, const sensor_msgs::ImageConstPtr& cam1) {
+    source.add_frame({cam0.get(), cam1.get()});
+  }
+  void mono(const sensor_msgs::ImageConstPtr& cam0) { source.add_frame({cam0.get()}); }
+};
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -128,6 +137,7 @@ int run_node(int argc, char** argv) {
                                      boost::function<void(const sensor_msgs::ImuConstPtr&)>(
                                          [&](const sensor_msgs::ImuConstPtr& m) { source.add_imu(*m); }),
                                      ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+  Feed feed{source};
   const ros::TransportHints hints = ros::TransportHints().tcpNoDelay();
   message_filters::Subscriber<sensor_msgs::Image> cam0(nh, topics.cam0, 20, hints);
   message_filters::Subscriber<sensor_msgs::Image> cam1;
@@ -137,13 +147,9 @@ int run_node(int argc, char** argv) {
     // Exact stamps: EuRoC's cameras are triggered together.
     cam1.subscribe(nh, topics.cam1, 20, hints);
     sync = std::make_unique<Sync>(cam0, cam1, 20);
-    sync->registerCallback(boost::function<void(const sensor_msgs::ImageConstPtr&, const sensor_msgs::ImageConstPtr&)>(
-        [&](const sensor_msgs::ImageConstPtr& a, const sensor_msgs::ImageConstPtr& b) {
-          source.add_frame({a.get(), b.get()});
-        }));
+    sync->registerCallback(&Feed::stereo, &feed);
   } else {
-    cam0.registerCallback(boost::function<void(const sensor_msgs::ImageConstPtr&)>(
-        [&](const sensor_msgs::ImageConstPtr& a) { source.add_frame({a.get()}); }));
+    cam0.registerCallback(&Feed::mono, &feed);
   }
   ROS_INFO("crvios_ros: profile %s, estimator %s, %zu policies; topics %s%s%s, %s; run folder %s",
            profile.name.c_str(), profile.estimator.plugin.c_str(), profile.policies.size(), topics.cam0.c_str(),

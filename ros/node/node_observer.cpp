@@ -4,6 +4,8 @@
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
 
+#include <Eigen/Geometry>
+
 #include <chrono>
 #include <sstream>
 

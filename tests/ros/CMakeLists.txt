@@ -16,7 +16,8 @@ target_compile_definitions(test_rosbag PRIVATE CRVIOS_TEST_TMP_DIR="${CMAKE_CURR
 add_dependencies(test_rosbag msckf)
 crvios_warnings(test_rosbag)
 add_test(NAME ros.bag COMMAND test_rosbag)
-set_tests_properties(ros.bag PROPERTIES LABELS ros TIMEOUT 120)
+# Its rendered sequence and bag (tmp/bag_run) are ros.node_e2e's input.
+set_tests_properties(ros.bag PROPERTIES LABELS ros TIMEOUT 120 FIXTURES_SETUP ros_bag)
 
 if(NOT CRVIOS_ROS_NODE_FOUND)
   add_test(NAME ros.node_e2e COMMAND sh -c "echo 'skipped: roscpp/tf2_ros/nav_msgs not found at configure time (see ros/README.md)'; exit 77")
@@ -24,6 +25,7 @@ if(NOT CRVIOS_ROS_NODE_FOUND)
 else()
   add_test(NAME ros.node_e2e
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/node_e2e.py $<TARGET_FILE:crvios> $<TARGET_FILE:crvios_ros>
-            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/node_e2e)
-  set_tests_properties(ros.node_e2e PROPERTIES LABELS "ros;e2e" SKIP_RETURN_CODE 77 TIMEOUT 240)
+            ${CMAKE_CURRENT_BINARY_DIR}/tmp/bag_run ${CMAKE_CURRENT_BINARY_DIR}/node_e2e)
+  set_tests_properties(ros.node_e2e PROPERTIES LABELS "ros;e2e" SKIP_RETURN_CODE 77 TIMEOUT 120
+    FIXTURES_REQUIRED ros_bag)
 endif()

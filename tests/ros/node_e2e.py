@@ -1,8 +1,8 @@
 """crvios_ros end to end on the loopback interface: a short rendered
-sequence as a bag, roscore on 127.0.0.1 at a free port, crvios_ros on the
+sequence as a bag (ros.bag's), roscore on 127.0.0.1 at a free port, crvios_ros on the
 msckf profile, `rosbag play` of the bag, `rosbag record` of the odometry;
 the recorded odometry's ATE against the ground truth, and the node's
-latency image -> odometry. argv: CRVIOS CRVIOS_ROS SOURCE_DIR WORK_DIR.
+latency image -> odometry. argv: CRVIOS CRVIOS_ROS FIXTURE_DIR WORK_DIR.
 Exit 0 pass, 1 fail, 77 skip (no roscore / rosbag on PATH)."""
 import json
 import os
@@ -90,17 +90,20 @@ def odometry_to_tum(bag_path, tum_path):
 
 
 def main():
-    crvios, crvios_ros, source, work = sys.argv[1:5]
+    crvios, crvios_ros, fixture, work = sys.argv[1:5]
     for tool in ("roscore", "rosbag"):
         if shutil.which(tool) is None:
             print("skipped: %s not on PATH (install ROS 1 as ros/README.md says)" % tool)
             return SKIP
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
-    data, bag = os.path.join(work, "data"), os.path.join(work, "seq.bag")
-    check(run([crvios, "sim", "--out", data, "--preset", "medium", "--duration", "6", "--seed", "7"],
-              timeout=200).returncode == 0, "crvios sim renders a 6 s sequence")
-    check(run([crvios, "asl2bag", data, bag]).returncode == 0, "crvios asl2bag writes the bag")
+    # The 4 s rendered sequence and its bag that ros.bag (test_bag_run.cpp)
+    # wrote, its ctest fixture: rendering is the slow part.
+    data, bag = os.path.join(fixture, "data"), os.path.join(fixture, "seq.bag")
+    if not os.path.isfile(bag):
+        fail(bag + " is missing: run ros.bag first (ctest does, it is this test's fixture)")
+    with open(os.path.join(data, "mav0", "cam0", "data.csv")) as f:
+        frames = sum(1 for line in f if line.strip() and not line.startswith("#"))
     profile = os.path.join(work, "profile.json")
     with open(profile, "w") as f:
         json.dump(PROFILE, f)
@@ -145,10 +148,11 @@ def main():
     with open(os.path.join(work, "run_ros", "summary.json")) as f:
         summary = json.load(f)
     print("summary: " + json.dumps(summary))
-    check(summary["frames_total"] >= 100, "the node played the bag's frames (%d of 121)" % summary["frames_total"])
+    check(summary["frames_total"] == frames, "the node played every frame of the bag (%d of %d)" % (summary["frames_total"], frames))
     tum = os.path.join(work, "odometry.tum")
     n = odometry_to_tum(os.path.join(work, "odometry.bag"), tum)
-    check(n >= 50, "%d odometry messages recorded" % n)
+    check(n >= frames // 2 and n == summary["poses_published"],
+          "%d odometry messages recorded, as many as the node published" % n)
     gt = os.path.join(data, "mav0", "state_groundtruth_estimate0", "data.csv")
     p = run([crvios, "eval", "--gt", gt, "--est", tum, "--json"])
     check(p.returncode == 0, "crvios eval on the recorded odometry")

@@ -33,6 +33,13 @@ void LiveSource::add_imu(const sensor_msgs::Imu& msg) {
   }
   last_imu_ns_ = e.t_ns;
   imu_waiting_.push_back(std::move(e));
+  // Without frames (no camera publishing yet) the samples would pile up:
+  // the oldest go, as a dataset stream leaves out samples long before its
+  // first frame.
+  if (imu_waiting_.size() > kMaxImuWaiting) {
+    imu_waiting_.pop_front();
+    ++counts_.imu_discarded;
+  }
   release_locked();
 }
 

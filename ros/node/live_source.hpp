@@ -25,6 +25,8 @@ namespace crvios::ros_node {
 /// and counted: the stream stays ordered.
 class LiveSource : public run::SensorSource {
  public:
+  /// 10 s at 200 Hz.
+  static constexpr size_t kMaxImuWaiting = 2000;
   /// Callback threads. `images` are cam0 (and cam1), already synchronized.
   void add_imu(const sensor_msgs::Imu& msg);
   void add_frame(const std::vector<const sensor_msgs::Image*>& images);
@@ -44,6 +46,7 @@ class LiveSource : public run::SensorSource {
     size_t frames_bad_image = 0;   ///< encoding crvios does not read, short data
     size_t imu_in = 0;
     size_t imu_late = 0;           ///< not after the previous sample
+    size_t imu_discarded = 0;      ///< more than kMaxImuWaiting waited for a frame
   };
   Counts counts() const;
   /// The first bad image's reason, for the log.

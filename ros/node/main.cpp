@@ -193,6 +193,7 @@ int run_node(int argc, char** argv) {
   summary["frames_bad_image"] = c.frames_bad_image;
   summary["imu_received"] = c.imu_in;
   summary["imu_late"] = c.imu_late;
+  summary["imu_discarded_waiting"] = c.imu_discarded;
   summary["frames_total"] = stats.frames_total;
   summary["frames_processed"] = stats.frames_processed;
   summary["frames_dropped_policy"] = stats.frames_dropped_policy;

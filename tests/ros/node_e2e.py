@@ -14,7 +14,8 @@ import sys
 import time
 import xmlrpc.client
 
-SKIP = 77
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "e2e"))
+from e2e_common import SKIP, check, fail  # noqa: E402 (the e2e tests' exit-code protocol)
 
 PROFILE = {
     "name": "msckf-ros-test",
@@ -24,17 +25,6 @@ PROFILE = {
     "player": {"mode": "offline"},
     "output": {"progress": False},
 }
-
-
-def fail(message):
-    print("FAIL: " + message)
-    sys.exit(1)
-
-
-def check(condition, message):
-    if not condition:
-        fail(message)
-    print("ok: " + message)
 
 
 def free_port():
@@ -89,6 +79,13 @@ def odometry_to_tum(bag_path, tum_path):
     return n
 
 
+def read_diagnostics(bag_path):
+    import rosbag
+    with rosbag.Bag(bag_path) as bag:
+        return [{kv.key: kv.value for kv in msg.status[0].values}
+                for _, msg, _ in bag.read_messages(topics=["/crvios_ros/diagnostics"])]
+
+
 def main():
     crvios, crvios_ros, fixture, work = sys.argv[1:5]
     for tool in ("roscore", "rosbag"):
@@ -123,7 +120,7 @@ def main():
                                 env=env, stdout=logs["crvios_ros"], stderr=subprocess.STDOUT)
         processes.insert(0, (node, "crvios_ros"))
         record = subprocess.Popen(["rosbag", "record", "-O", os.path.join(work, "odometry.bag"), "/crvios_ros/odometry",
-                                   "__name:=node_e2e_record"], env=env, stdout=logs["record"], stderr=subprocess.STDOUT)
+                                   "/crvios_ros/diagnostics", "__name:=node_e2e_record"], env=env, stdout=logs["record"], stderr=subprocess.STDOUT)
         processes.insert(0, (record, "rosbag record"))
         for topic in ("/imu0", "/cam0/image_raw", "/cam1/image_raw"):
             wait_for(lambda: subscribed(master, topic), "crvios_ros to subscribe to " + topic, 60)
@@ -153,6 +150,13 @@ def main():
     n = odometry_to_tum(os.path.join(work, "odometry.bag"), tum)
     check(n >= frames // 2 and n == summary["poses_published"],
           "%d odometry messages recorded, as many as the node published" % n)
+    diagnostics = read_diagnostics(os.path.join(work, "odometry.bag"))
+    check(len(diagnostics) == frames, "one diagnostics message per frame (%d)" % len(diagnostics))
+    last = diagnostics[-1]
+    print("last diagnostics: " + json.dumps(last))
+    check(all(k in last for k in ("outcome", "kappa_f", "kappa_p", "frames_dropped_policy", "frames_lost_lag")) and
+          any(k.startswith("param.") for k in last), "diagnostics carry the decisions and the parameters")
+    check(int(last["frames_processed"]) == summary["frames_processed"], "diagnostics count the processed frames")
     gt = os.path.join(data, "mav0", "state_groundtruth_estimate0", "data.csv")
     p = run([crvios, "eval", "--gt", gt, "--est", tum, "--json"])
     check(p.returncode == 0, "crvios eval on the recorded odometry")

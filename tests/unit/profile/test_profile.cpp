@@ -346,3 +346,28 @@ TEST_CASE("the divergence section: defaults, values, and refusals with their JSO
   CHECK(any_issue(issues, "/divergence/max_resets", "found number -1"));
   CHECK(issues.size() == 4);
 }
+
+TEST_CASE("dataset.topics: EuRoC's by default, global ROS names, resolved into the run's profile") {
+  Profile p;
+  REQUIRE(issues_of(kMinimal, &p).empty());
+  CHECK(p.dataset.topics.cam0 == "/cam0/image_raw");
+  CHECK(p.dataset.topics.cam1 == "/cam1/image_raw");
+  CHECK(p.dataset.topics.imu == "/imu0");
+  CHECK(p.dataset.topics.groundtruth.empty());
+  CHECK(p.resolved()["dataset"]["topics"]["imu"] == "/imu0");
+
+  const auto ok = issues_of(R"({"name": "m", "estimator": {"plugin": "x"},
+    "dataset": {"topics": {"cam0": "/left/image", "imu": "/mavros/imu/data_raw", "groundtruth": "/vicon/body"}}})", &p);
+  REQUIRE_MESSAGE(ok.empty(), all(ok));
+  CHECK(p.dataset.topics.cam0 == "/left/image");
+  CHECK(p.dataset.topics.cam1 == "/cam1/image_raw");
+  CHECK(p.dataset.topics.imu == "/mavros/imu/data_raw");
+  CHECK(p.dataset.topics.groundtruth == "/vicon/body");
+
+  const auto bad = issues_of(R"({"name": "m", "estimator": {"plugin": "x"},
+    "dataset": {"topics": {"cam0": "cam0 image", "imu": "", "gt": "/x"}}})");
+  CHECK(any_issue(bad, "/dataset/topics/cam0", "expected a global ROS topic name"));
+  CHECK(any_issue(bad, "/dataset/topics/imu", "found string \"\""));
+  CHECK(any_issue(bad, "/dataset/topics", "gt"));
+  CHECK(bad.size() == 3);
+}

@@ -368,6 +368,6 @@ TEST_CASE("dataset.topics: EuRoC's by default, global ROS names, resolved into t
     "dataset": {"topics": {"cam0": "cam0 image", "imu": "", "gt": "/x"}}})");
   CHECK(any_issue(bad, "/dataset/topics/cam0", "expected a global ROS topic name"));
   CHECK(any_issue(bad, "/dataset/topics/imu", "found string \"\""));
-  CHECK(any_issue(bad, "/dataset/topics", "gt"));
+  CHECK(any_issue(bad, "/dataset/topics/gt", "unknown key 'gt'"));
   CHECK(bad.size() == 3);
 }

@@ -188,18 +188,15 @@ int run_node(int argc, char** argv) {
   nlohmann::json summary;
   summary["profile"] = profile.name;
   summary["estimator"] = profile.estimator.plugin;
-  summary["frames_received"] = c.frames_in;
-  summary["frames_late"] = c.frames_late;
-  summary["frames_bad_image"] = c.frames_bad_image;
-  summary["imu_received"] = c.imu_in;
-  summary["imu_late"] = c.imu_late;
-  summary["imu_discarded_waiting"] = c.imu_discarded;
-  summary["frames_total"] = stats.frames_total;
-  summary["frames_processed"] = stats.frames_processed;
-  summary["frames_dropped_policy"] = stats.frames_dropped_policy;
-  summary["frames_lost_lag"] = stats.frames_lost_lag;
-  summary["frames_failed"] = stats.frames_failed;
-  summary["poses_published"] = lat.size();
+  // The live source's counts, then the player's (named as in a crvios run's summary).
+  const std::pair<const char*, size_t> counts[] = {
+      {"frames_received", c.frames_in},          {"frames_late", c.frames_late},
+      {"frames_bad_image", c.frames_bad_image},  {"imu_received", c.imu_in},
+      {"imu_late", c.imu_late},                  {"imu_discarded_waiting", c.imu_discarded},
+      {"frames_total", stats.frames_total},      {"frames_processed", stats.frames_processed},
+      {"frames_dropped_policy", stats.frames_dropped_policy}, {"frames_lost_lag", stats.frames_lost_lag},
+      {"frames_failed", stats.frames_failed},    {"poses_published", lat.size()}};
+  for (const auto& [key, value] : counts) summary[key] = value;
   summary["latency_ms_median"] = percentile(lat, 0.5);
   summary["latency_ms_p95"] = percentile(lat, 0.95);
   summary["latency_ms_max"] = lat.empty() ? 0.0 : *std::max_element(lat.begin(), lat.end());

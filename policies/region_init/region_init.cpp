@@ -64,9 +64,11 @@ CoefficientTable parse_coefficient_table(const std::string& json_text, const std
   }
   if (!t.is_object()) bad(path, "expected an object {\"nu_unit\", \"regions\"}, found " + found(t));
   CoefficientTable table;
+  // Keys starting with '_' are data kept with the table (its _comment, a
+  // fitted table's _fit: the sweep and the fit it came from).
   for (auto it = t.begin(); it != t.end(); ++it)
-    if (it.key() != "nu_unit" && it.key() != "regions" && it.key() != "_comment")
-      bad(path + "/" + it.key(), "unknown key (expected nu_unit, regions, _comment)");
+    if (it.key() != "nu_unit" && it.key() != "regions" && it.key().rfind('_', 0) != 0)
+      bad(path + "/" + it.key(), "unknown key (expected nu_unit, regions, or _<anything> for notes)");
   if (t.contains("nu_unit")) {
     const json& u = t["nu_unit"];
     if (u == "MHz") table.nu_scale = 1000.0;

@@ -185,6 +185,10 @@ TEST_CASE("region_init: configuration errors") {
             .find("per_cell output needs frontend.grid_rows") != std::string::npos);
   CHECK(error_of(R"({"tables": {"x": {"nu_unit": "kHz", "regions": {}}}})") ==
         "region_init config /tables/x/nu_unit: expected \"MHz\" or \"GHz\", found \"kHz\"");
+  // '_' keys are notes kept with a table (a fitted table's _fit); others are refused.
+  CHECK(error_of(R"({"tables": {"x": {"_fit": {"epsilon": 0.1}, "regions": {"R1": {}, "R2": {}, "R3": {}}}}})").empty());
+  CHECK(error_of(R"({"tables": {"x": {"fit": {}, "regions": {"R1": {}, "R2": {}, "R3": {}}}}})") ==
+        "region_init config /tables/x/fit: unknown key (expected nu_unit, regions, or _<anything> for notes)");
   CHECK(error_of(R"({"tabels": {}})") ==
         "region_init config /tabels: unknown key (expected table, tables, table_file, table_dir)");
   const std::string dir_json = nlohmann::json(kTables).dump();

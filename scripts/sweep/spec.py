@@ -1,0 +1,179 @@
+"""Reads and validates a sweep description (sweep.schema.json) and expands it
+into points: every combination of profile, sequence, seed, board and grid
+value. Errors name the file and the JSON path."""
+import itertools
+import json
+import os
+
+import jsonschema
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SOURCE_ROOT = os.path.dirname(os.path.dirname(HERE))
+
+
+class SweepError(Exception):
+    """Bad sweep input: the message names the file and the JSON path."""
+
+
+def json_path(parts):
+    return "/" + "/".join(str(p) for p in parts)
+
+
+def load_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except OSError as e:
+        raise SweepError(f"{path}: cannot read: {e.strerror}")
+    except ValueError as e:
+        raise SweepError(f"{path}: not JSON: {e}")
+
+
+def validate(doc, schema_file, file):
+    """Every schema violation, one per line, deepest path first."""
+    validator = jsonschema.Draft202012Validator(load_json(schema_file))
+    errors = sorted(validator.iter_errors(doc), key=lambda e: (list(map(str, e.absolute_path)), e.message))
+    if errors:
+        lines = []
+        for e in errors:
+            # oneOf/anyOf report on the parent; their best sub-error says more.
+            best = jsonschema.exceptions.best_match(e.context) if e.context else e
+            lines.append(f"{file}: {json_path(best.absolute_path)}: {best.message}")
+        raise SweepError("\n".join(dict.fromkeys(lines)))
+
+
+def boards_catalogue():
+    doc = load_json(os.path.join(HERE, "boards.json"))
+    return {k: dict(v, name=k) for k, v in doc.items() if not k.startswith("_")}
+
+
+def _resolve(base, path):
+    return path if os.path.isabs(path) else os.path.normpath(os.path.join(base, path))
+
+
+def grid_axes(grid, file):
+    """[(ids tuple, [values tuple ...])]: a ',' key moves its ids together."""
+    axes = []
+    for key, values in grid.items():
+        ids = tuple(key.split(","))
+        rows = []
+        for i, v in enumerate(values):
+            row = tuple(v) if isinstance(v, list) else (v,)
+            if len(row) != len(ids):
+                raise SweepError(f"{file}: /grid/{key}/{i}: expected {len(ids)} value(s), one per id of {key!r}, "
+                                 f"found {json.dumps(v)}")
+            rows.append(row)
+        if len(set(rows)) != len(rows):
+            raise SweepError(f"{file}: /grid/{key}: a value is listed twice")
+        axes.append((ids, rows))
+    seen = [i for ids, _ in axes for i in ids]
+    for i in seen:
+        if seen.count(i) > 1:
+            raise SweepError(f"{file}: /grid: parameter {i!r} appears in two keys")
+    return axes
+
+
+def value_text(v):
+    return str(int(v)) if float(v).is_integer() else repr(float(v))
+
+
+class Sweep:
+    def __init__(self, file):
+        self.file = os.path.abspath(file)
+        self.base = os.path.dirname(self.file)
+        doc = load_json(self.file)
+        validate(doc, os.path.join(HERE, "sweep.schema.json"), file)
+        self.doc = doc
+        self.name = doc["name"]
+        self.seeds = doc.get("seeds", [1])
+        self.fixed = doc.get("set", {})
+        self.axes = grid_axes(doc.get("grid", {}), file)
+        self.crvios = _resolve(self.base, doc["crvios"]) if "crvios" in doc else \
+            os.path.join(SOURCE_ROOT, "build", "bin", "crvios")
+        self.profiles = self._profiles(doc)
+        self.boards = self._boards(doc)
+        self.sequences = self._sequences(doc)
+
+    def cache_dir(self, out):
+        return _resolve(self.base, self.doc["cache_dir"]) if "cache_dir" in self.doc else os.path.join(out, "sequences")
+
+    def _profiles(self, doc):
+        profiles = []
+        for i, p in enumerate(doc.get("profiles", [])):
+            entry = {"file": p} if isinstance(p, str) else p
+            path = _resolve(self.base, entry["file"])
+            body = load_json(path)
+            if not isinstance(body, dict) or "estimator" not in body:
+                raise SweepError(f"{self.file}: /profiles/{i}: {path} is not a profile (no estimator)")
+            label = entry.get("label") or os.path.splitext(os.path.basename(path))[0]
+            profiles.append({"label": label, "file": path, "body": body})
+        for est in doc.get("estimators", []):
+            profiles.append({"label": est, "file": None,
+                             "body": {"name": est, "estimator": {"plugin": est}, "policies": [],
+                                      "resources": {"mode": "virtual", "sample_period_s": 1.0}}})
+        labels = [p["label"] for p in profiles]
+        for i, label in enumerate(labels):
+            if labels.count(label) > 1:
+                raise SweepError(f"{self.file}: /profiles: label {label!r} used twice (give {{\"label\": ...}})")
+        return profiles
+
+    def _boards(self, doc):
+        if "boards" not in doc:
+            return [None]
+        known = boards_catalogue()
+        boards = []
+        for i, b in enumerate(doc["boards"]):
+            if isinstance(b, str):
+                if b not in known:
+                    raise SweepError(f"{self.file}: /boards/{i}: unknown board {b!r} (known: {', '.join(known)}; "
+                                     "or give {name, cores, freq_max_ghz})")
+                b = known[b]
+            boards.append(b)
+        names = [b["name"] for b in boards]
+        if len(set(names)) != len(names):
+            raise SweepError(f"{self.file}: /boards: a board name is listed twice")
+        return boards
+
+    def _sequences(self, doc):
+        seqs = []
+        for i, s in enumerate(doc["sequences"]):
+            s = dict(s)
+            if "path" in s:
+                s["path"] = _resolve(self.base, s["path"])
+            if "sim" in s:
+                sim = dict(s["sim"])
+                if "preset" in sim and "trajectory" in sim:
+                    raise SweepError(f"{self.file}: /sequences/{i}/sim: give preset or trajectory, not both")
+                if "trajectory" in sim:
+                    sim["trajectory"] = _resolve(self.base, sim["trajectory"])
+                s["sim"] = sim
+            seqs.append(s)
+        names = [s["name"] for s in seqs]
+        if len(set(names)) != len(names):
+            raise SweepError(f"{self.file}: /sequences: a name is listed twice")
+        return seqs
+
+    def points(self):
+        """Every point: its coordinates and the run's settings, in a fixed order."""
+        grid_ids = [i for ids, _ in self.axes for i in ids]
+        combos = list(itertools.product(*[rows for _, rows in self.axes])) if self.axes else [()]
+        points = []
+        for prof, seq, seed, board, combo in itertools.product(self.profiles, self.sequences, self.seeds,
+                                                               self.boards, combos):
+            values = [v for row in combo for v in row]
+            params = dict(zip(grid_ids, values))
+            mode = (prof["body"].get("resources") or {}).get("mode", "proc")
+            board_name = board["name"] if board else "profile"
+            name = "__".join([prof["label"], seq["name"], f"s{seed}", board_name] +
+                             [f"{k}={value_text(v)}" for k, v in params.items()])
+            points.append({
+                "name": name,
+                "coordinates": dict({"profile": prof["label"], "estimator": prof["body"]["estimator"]["plugin"],
+                                     "sequence": seq["name"], "seed": seed, "board": board_name}, **params),
+                "grid_ids": grid_ids,
+                "resources_mode": mode,
+                "exclusive": mode == "proc",
+                "profile": prof, "sequence": seq, "board": board,
+                "set": dict(self.fixed, **params),
+            })
+        return points

@@ -1,0 +1,166 @@
+"""Sweep tests (issue 15): scripts/crvios_sweep.py on GNU parallel, resumed
+after an interruption, and on a single-node Slurm on 127.0.0.1.
+
+  sweep_test.py CASE CRVIOS SOURCE_DIR CACHE_DIR WORK_DIR
+  CASE: parallel_resume | slurm | bad_input
+The sims (two short clean presets) are rendered once into CACHE_DIR and
+reused by every case and every later run. Exit 0 pass, 1 fail, 77 skip."""
+import csv
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "e2e"))
+from e2e_common import SKIP, check, fail  # noqa: E402
+
+CASE, CRVIOS, SOURCE, CACHE, WORK = sys.argv[1:6]
+SWEEP = os.path.join(SOURCE, "scripts", "crvios_sweep.py")
+sys.path.insert(0, os.path.join(SOURCE, "scripts"))
+from sweep.results import MACHINE_COLUMNS  # noqa: E402
+
+PHI = [60, 150]
+
+
+def write_sweep(name="t", **extra):
+    doc = {"name": name, "crvios": CRVIOS, "cache_dir": CACHE, "estimators": ["msckf"],
+           "sequences": [{"name": "easy", "sim": {"preset": "easy", "duration_s": 2.5, "clean": True,
+                                                 "args": ["--threads", "1"]}},
+                         {"name": "medium", "sim": {"preset": "medium", "duration_s": 2.5, "clean": True,
+                                                   "args": ["--threads", "1"]}}],
+           "boards": ["i3"], "grid": {"frontend.max_features": PHI}}
+    doc.update(extra)
+    path = os.path.join(WORK, name + ".json")
+    with open(path, "w") as f:
+        json.dump(doc, f, indent=1)
+    return path
+
+
+def sweep(*args, env=None, timeout=240):
+    p = subprocess.run(["/usr/bin/python3", SWEEP, *args], capture_output=True, text=True, timeout=timeout, env=env)
+    print("$ crvios_sweep " + " ".join(args) + f"\n-> exit {p.returncode}\n{p.stdout[-3000:]}{p.stderr[-3000:]}")
+    return p
+
+
+def deterministic(results_file):
+    """The results table without the machine-dependent columns, by point."""
+    with open(results_file, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return {r["point"]: {k: v for k, v in r.items() if k not in MACHINE_COLUMNS} for r in rows}
+
+
+def check_table(results_file):
+    table = deterministic(results_file)
+    check(len(table) == 4, f"{results_file}: 4 points (2 sequences x 2 Phi), found {len(table)}")
+    check(all(r["point_status"] == "finished" and r["complete"] == "true" for r in table.values()),
+          "every point finished, its summary complete")
+    check(sorted({int(r["frontend.max_features"]) for r in table.values()}) == PHI and
+          all(float(r["parameters_final.frontend.max_features"]) == float(r["frontend.max_features"])
+              for r in table.values()), "each point ran with its Phi (--set reached the estimator)")
+    check(all(float(r["ate_trans_rmse_m"]) > 0 for r in table.values()), "every point has an ATE")
+    return table
+
+
+def case_parallel_resume():
+    path = write_sweep()
+    full = os.path.join(WORK, "full")
+    if sweep("run", path, "--out", full, "--jobs", "2").returncode != 0:
+        fail("the uninterrupted sweep failed")
+    a = check_table(os.path.join(full, "results.csv"))
+
+    # Interrupted: one point at a time, killed (the whole process group, as
+    # a lost session would be) once the first point has finished.
+    part = os.path.join(WORK, "resumed")
+    p = subprocess.Popen(["/usr/bin/python3", SWEEP, "run", path, "--out", part, "--jobs", "1"],
+                         start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    points = os.path.join(part, "points")
+    first = None
+    end = time.time() + 120
+    while time.time() < end and first is None and p.poll() is None:
+        for name in sorted(os.listdir(points)) if os.path.isdir(points) else []:
+            if '"complete": true' in open_text(os.path.join(points, name, "summary.json")):
+                first = name
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    check(first is not None, "the interrupted sweep finished one point before the kill")
+    summary_first = os.path.join(points, first, "summary.json")
+    stamp = os.stat(summary_first).st_mtime_ns
+    done = [n for n in os.listdir(points) if '"complete": true' in open_text(os.path.join(points, n, "summary.json"))]
+    check(len(done) < 4, f"the kill left points unfinished ({len(done)} of 4 finished)")
+
+    r = sweep("run", path, "--out", part, "--jobs", "2")
+    check(r.returncode == 0, "the resumed sweep finished")
+    check(f"{len(done)} finished before, {4 - len(done)} to run" in r.stdout, "resuming runs only the unfinished points")
+    check(os.stat(summary_first).st_mtime_ns == stamp, "a finished point is not run again")
+    b = check_table(os.path.join(part, "results.csv"))
+    # Folders differ by the sweep's out dir; everything else must match.
+    strip = {k: {c: v for c, v in row.items() if c != "folder"} for k, row in b.items()}
+    check(strip == {k: {c: v for c, v in row.items() if c != "folder"} for k, row in a.items()},
+          "interrupted + resumed gives the uninterrupted results table (deterministic columns)")
+
+
+def open_text(path):
+    try:
+        with open(path) as f:
+            return f.read()
+    except OSError:
+        return ""
+
+
+def case_slurm():
+    import slurm_local
+    why = slurm_local.missing()
+    if why:
+        print(f"SKIP: Slurm test: {why}")
+        sys.exit(SKIP)
+    path = write_sweep("slurm")
+    cluster = slurm_local.LocalSlurm(os.path.join(WORK, "cluster"))
+    # ctest's timeout sends SIGTERM: stop the daemons on the way out.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit("FAIL: terminated"))
+    try:
+        cluster.start()
+        out = os.path.join(WORK, "out")
+        r = sweep("run", path, "--out", out, "--slurm", "--wait", env=cluster.env)
+        check(r.returncode == 0, "sbatch --wait: the array job and the collect job ran")
+        check("as array job" in r.stdout, "the points went as one Slurm array job")
+        script = open_text(os.path.join(out, "slurm", "shared.sbatch"))
+        check("#SBATCH --array=0-3" in script, "one array task per point")
+        check_table(os.path.join(out, "results.csv"))
+        logs = [n for n in os.listdir(os.path.join(out, "slurm")) if n.startswith("shared-") and n.endswith(".out")]
+        check(len(logs) == 4, f"four array tasks left their Slurm log ({len(logs)})")
+    except RuntimeError as e:
+        fail(f"{e}\n{cluster.logs()}")
+    finally:
+        cluster.stop()
+
+
+def case_bad_input():
+    path = write_sweep("bad", grid={"frontend.max_features": [60, "x"]}, boards=["i3", "nosuchboard"])
+    r = sweep("check", path)
+    check(r.returncode == 2, "a bad sweep file exits 2")
+    check("/grid/frontend.max_features/1" in r.stderr, "the error names the JSON path of the bad value")
+    path = write_sweep("bad2", boards=["nosuchboard"])
+    r = sweep("check", path)
+    check(r.returncode == 2 and "/boards/0: unknown board 'nosuchboard'" in r.stderr, "an unknown board is named")
+    path = write_sweep("bad3", grid={"frontend.grid_rows,frontend.grid_cols": [[3, 4], [5]]})
+    r = sweep("check", path)
+    check(r.returncode == 2 and "/grid/frontend.grid_rows,frontend.grid_cols/1: expected 2 value(s)" in r.stderr,
+          "a joint grid value of the wrong length is named")
+
+
+def main():
+    shutil.rmtree(WORK, ignore_errors=True)
+    os.makedirs(WORK)
+    os.makedirs(CACHE, exist_ok=True)
+    if shutil.which("parallel") is None and CASE == "parallel_resume":
+        print("SKIP: GNU parallel is not installed (apt-get install parallel)")
+        sys.exit(SKIP)
+    {"parallel_resume": case_parallel_resume, "slurm": case_slurm, "bad_input": case_bad_input}[CASE]()
+
+
+if __name__ == "__main__":
+    main()

@@ -11,7 +11,9 @@ Table I as the paper lays it out, one baseline / CRVIOS / change column
 triple per estimator, one row per sequence, medians over the seeds. A
 point with policies is a CRVIOS run, one without is the baseline; they pair
 on estimator, sequence, seed and board (--board picks one when the sweep
-has several; --where filters on any column, e.g. a grid coordinate).
+has several; --where filters on any column, e.g. a grid coordinate;
+--profiles keeps the points of the given profile labels, e.g. a baseline and
+one of two CRVIOS variants).
 
 --stress adds, per pair, the periodic-stress criteria read from the run
 logs (frames.csv): for each stress onset the time until chi is back under
@@ -112,7 +114,7 @@ def change(vb, vc):
     return d, (None if d is None or not vb else 100.0 * d / vb)
 
 
-def sweep_pairs(results_file, board, where):
+def sweep_pairs(results_file, board, where, profiles=None):
     """{estimator: {sequence: [(baseline, crvios)]}} from a sweep's results.csv."""
     try:
         with open(results_file, newline="") as f:
@@ -126,6 +128,8 @@ def sweep_pairs(results_file, board, where):
     if board is None and len(boards) > 1:
         sys.exit(f"crvios_table: {results_file} has boards {', '.join(boards)}: pick one with --board")
     rows = [r for r in rows if board is None or r["board"] == board]
+    if profiles:
+        rows = [r for r in rows if r["profile"] in profiles]
 
     def numbers(r):
         out = {}
@@ -184,12 +188,14 @@ def main():
     ap.add_argument("--sweep", help="a sweep's results.csv: Table I with every estimator in it")
     ap.add_argument("--board", help="--sweep: the board (when the sweep has several)")
     ap.add_argument("--where", action="append", default=[], help="--sweep: keep rows with COLUMN=VALUE")
+    ap.add_argument("--profiles", help="--sweep: only these profile labels (BASELINE,CRVIOS,...)")
     ap.add_argument("--markdown", action="store_true")
     ap.add_argument("--stress", action="store_true", help="add the periodic-stress criteria from frames.csv")
     ap.add_argument("--runs", action="store_true", help="also list every pair's values")
     args = ap.parse_args()
     if args.sweep:
-        print_table_one(sweep_pairs(args.sweep, args.board, args.where), args.markdown)
+        print_table_one(sweep_pairs(args.sweep, args.board, args.where,
+                                    args.profiles.split(",") if args.profiles else None), args.markdown)
         return
     if not args.pairs:
         ap.error("give NAME=BASELINE_RUN,CRVIOS_RUN pairs or --sweep RESULTS.csv")

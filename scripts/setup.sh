@@ -10,7 +10,8 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 packages=(build-essential cmake ninja-build pkg-config
   libeigen3-dev libopencv-dev libceres-dev libsuitesparse-dev
   libboost-dev libboost-filesystem-dev nlohmann-json3-dev doctest-dev
-  libcli11-dev libyaml-cpp-dev ccache python3 python3-numpy python3-matplotlib python3-jsonschema stress-ng)
+  libcli11-dev libyaml-cpp-dev ccache python3 python3-numpy python3-matplotlib python3-jsonschema stress-ng
+  parallel)  # GNU parallel: scripts/crvios_sweep.py and its test (Slurm: scripts/sweep/README.md)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "harness.hpp"
 #include "region_init.hpp"
@@ -277,4 +278,19 @@ TEST_CASE("region_init: deterministic and never drops") {
   p.on_decide(test::frame_context(e, 0, 0, 0), d.d);
   CHECK(d.d.drop == 0);
   CHECK(d.d.change_count == 0);
+}
+
+TEST_CASE("region_init: every table file of tables/ parses (fitted ones with their _fit data)") {
+  size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kTables)) {
+    if (entry.path().extension() != ".json") continue;
+    ++files;
+    std::ifstream f(entry.path());
+    std::ostringstream text;
+    text << f.rdbuf();
+    INFO(entry.path().string());
+    const crvios::policies::CoefficientTable table = crvios::policies::parse_coefficient_table(text.str(), "");
+    CHECK(table.regions.size() == 3);
+  }
+  CHECK(files >= 4);
 }

@@ -32,6 +32,18 @@ def exec_command(folder, nice, slot=None):
         (["--slot", slot] if slot else [])
 
 
+def todo_lists(out, lists):
+    """(kind, listing file, folders) per kind with points to run, exclusive
+    first; each listing is DIR/plan/<kind>.todo, one point folder a line."""
+    for kind in ("exclusive", "shared"):
+        folders = lists.get(kind) or []
+        if folders:
+            listing = os.path.join(out, "plan", f"{kind}.todo")
+            with open(listing, "w") as f:
+                f.write("".join(folder + "\n" for folder in folders))
+            yield kind, listing, folders
+
+
 def run_parallel(out, lists, jobs=None, nice=0, log=print):
     """lists: {"shared"|"exclusive": [point folder]}. Exclusive points run
     first, on their own, then the shared ones. Returns parallel's status."""
@@ -39,13 +51,7 @@ def run_parallel(out, lists, jobs=None, nice=0, log=print):
         raise SweepError("GNU parallel is not installed (apt-get install parallel)")
     counts = job_counts(usable_cores(), jobs)
     status = 0
-    for kind in ("exclusive", "shared"):
-        folders = lists.get(kind) or []
-        if not folders:
-            continue
-        listing = os.path.join(out, "plan", f"{kind}.todo")
-        with open(listing, "w") as f:
-            f.write("".join(folder + "\n" for folder in folders))
+    for kind, listing, folders in todo_lists(out, lists):
         cmd = ["parallel", "--will-cite", "--jobs", str(counts[kind]), "--joblog",
                os.path.join(out, "plan", f"joblog-{kind}.tsv"), "--halt", "never", "--arg-file", listing,
                *exec_command("{}", nice, "{%}")]
@@ -87,13 +93,8 @@ def run_slurm(out, lists, nice=0, wait=False, extra=(), log=print):
     logs = os.path.join(out, "slurm")
     os.makedirs(logs, exist_ok=True)
     job_ids = []
-    for kind, cpus in (("exclusive", 2), ("shared", 1)):
-        folders = lists.get(kind) or []
-        if not folders:
-            continue
-        listing = os.path.join(out, "plan", f"{kind}.todo")
-        with open(listing, "w") as f:
-            f.write("".join(folder + "\n" for folder in folders))
+    for kind, listing, folders in todo_lists(out, lists):
+        cpus = 2 if kind == "exclusive" else 1
         script = os.path.join(logs, f"{kind}.sbatch")
         with open(script, "w") as f:
             f.write(sbatch_script(out, kind, listing, len(folders), nice, cpus, extra))

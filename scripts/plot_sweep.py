@@ -46,6 +46,7 @@ def scatter(args):
         mine = [r for r in rows if r["estimator"] == est]
         grid_ids = [g for g in (mine[0].get("grid_ids") or "").split(",") if g]
         boards = sorted({r["board"] for r in mine})
+        profiles = sorted({r["profile"] for r in mine})
         colours = dict(zip(boards, plt.rcParams["axes.prop_cycle"].by_key()["color"] * 4))
         groups = {}
         for r in mine:
@@ -64,9 +65,9 @@ def scatter(args):
             ax.scatter([mx], [my], s=120 if crvios else 40, marker="*" if crvios else "o", color=colours[board],
                        edgecolors="k" if crvios else "none", zorder=3)
             label = ",".join(f"{g.split('.')[-1]}={float(v):g}" for g, v in zip(grid_ids, key[3:]) if v != "")
-            if label or crvios:
-                ax.annotate(("CRVIOS " if crvios else "") + label, (mx, my), fontsize=6, xytext=(3, 3),
-                            textcoords="offset points")
+            name = key[1] if len(profiles) > 1 else ("CRVIOS" if crvios else "")
+            if label or name:
+                ax.annotate(f"{name} {label}".strip(), (mx, my), fontsize=6, xytext=(3, 3), textcoords="offset points")
         for b in boards:
             ax.scatter([], [], color=colours[b], label=f"board {b}")
         ax.scatter([], [], marker="*", color="grey", edgecolors="k", s=120, label="CRVIOS (with policies)")

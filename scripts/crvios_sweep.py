@@ -59,7 +59,8 @@ def cmd_check(args):
     pts = sweep.points()
     for p in pts:
         print(("[proc] " if p["exclusive"] else "") + p["name"])
-    log(f"{args.sweep}: valid, {len(pts)} point(s), {sum(p['exclusive'] for p in pts)} exclusive (resources mode proc)")
+    exclusive = sum(p["exclusive"] for p in pts)
+    log(f"{args.sweep}: valid, {len(pts)} point(s), {exclusive} exclusive (resources mode proc: one per core pair)")
     return 0
 
 

@@ -7,7 +7,6 @@ import os
 import shlex
 import shutil
 import subprocess
-import sys
 
 from .spec import SweepError, SOURCE_ROOT
 

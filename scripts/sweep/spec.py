@@ -112,7 +112,7 @@ class Sweep:
                              "body": {"name": est, "estimator": {"plugin": est}, "policies": [],
                                       "resources": {"mode": "virtual", "sample_period_s": 1.0}}})
         labels = [p["label"] for p in profiles]
-        for i, label in enumerate(labels):
+        for label in labels:
             if labels.count(label) > 1:
                 raise SweepError(f"{self.file}: /profiles: label {label!r} used twice (give {{\"label\": ...}})")
         return profiles

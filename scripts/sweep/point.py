@@ -68,7 +68,8 @@ def write_point(out, point, dataset, crvios):
         cmd += ["--set", f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}"]
     entry = {"name": point["name"], "coordinates": point["coordinates"], "grid_ids": point["grid_ids"],
              "resources_mode": point["resources_mode"], "exclusive": point["exclusive"],
-             "board": point["board"] or effective_board(point["profile"]["body"]), "dataset": dataset, "profile_source": point["profile"]["file"], "command": cmd, "cwd": SOURCE_ROOT}
+             "board": point["board"] or effective_board(point["profile"]["body"]), "dataset": dataset,
+             "profile_source": point["profile"]["file"], "command": cmd, "cwd": SOURCE_ROOT}
     if not is_complete(folder):
         with open(profile_file, "w") as f:
             json.dump(point_profile(point), f, indent=2)

@@ -70,7 +70,8 @@ def cmd_run(args):
     todo = len(lists["shared"]) + len(lists["exclusive"])
     log(f"{len(entries)} point(s), {len(entries) - todo} finished before, {todo} to run")
     if args.slurm:
-        return executors.run_slurm(out, lists, args.nice, args.wait, args.sbatch_arg, log)
+        executors.run_slurm(out, lists, args.nice, args.wait, args.sbatch_arg, log)
+        return report_results(out) if args.wait else 0
     if todo:
         executors.run_parallel(out, lists, args.jobs, args.nice, log)
     return report_results(out)

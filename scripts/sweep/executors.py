@@ -107,4 +107,3 @@ def run_slurm(out, lists, nice=0, wait=False, extra=(), log=print):
                            "exec " + shlex.join([PYTHON, SCRIPT, "collect", out])]) + "\n")
     collect_id = submit(collect, ":".join(job_ids) if job_ids else None, wait)
     log(f"results: job {collect_id} writes {os.path.join(out, 'results.csv')}" + (" (done)" if wait else ""))
-    return 0

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "harness.hpp"
 #include "region_init.hpp"
@@ -185,6 +186,10 @@ TEST_CASE("region_init: configuration errors") {
             .find("per_cell output needs frontend.grid_rows") != std::string::npos);
   CHECK(error_of(R"({"tables": {"x": {"nu_unit": "kHz", "regions": {}}}})") ==
         "region_init config /tables/x/nu_unit: expected \"MHz\" or \"GHz\", found \"kHz\"");
+  // '_' keys are notes kept with a table (a fitted table's _fit); others are refused.
+  CHECK(error_of(R"({"tables": {"x": {"_fit": {"epsilon": 0.1}, "regions": {"R1": {}, "R2": {}, "R3": {}}}}})").empty());
+  CHECK(error_of(R"({"tables": {"x": {"fit": {}, "regions": {"R1": {}, "R2": {}, "R3": {}}}}})") ==
+        "region_init config /tables/x/fit: unknown key (expected nu_unit, regions, or _<anything> for notes)");
   CHECK(error_of(R"({"tabels": {}})") ==
         "region_init config /tabels: unknown key (expected table, tables, table_file, table_dir)");
   const std::string dir_json = nlohmann::json(kTables).dump();
@@ -273,4 +278,19 @@ TEST_CASE("region_init: deterministic and never drops") {
   p.on_decide(test::frame_context(e, 0, 0, 0), d.d);
   CHECK(d.d.drop == 0);
   CHECK(d.d.change_count == 0);
+}
+
+TEST_CASE("region_init: every table file of tables/ parses (fitted ones with their _fit data)") {
+  size_t files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kTables)) {
+    if (entry.path().extension() != ".json") continue;
+    ++files;
+    std::ifstream f(entry.path());
+    std::ostringstream text;
+    text << f.rdbuf();
+    INFO(entry.path().string());
+    const crvios::policies::CoefficientTable table = crvios::policies::parse_coefficient_table(text.str(), "");
+    CHECK(table.regions.size() == 3);
+  }
+  CHECK(files >= 4);
 }

@@ -18,6 +18,7 @@ crvios_warnings(test_rosbag)
 add_test(NAME ros.bag COMMAND test_rosbag)
 # Its rendered sequence and bag (tmp/bag_run) are ros.node_e2e's input.
 set_tests_properties(ros.bag PROPERTIES LABELS ros TIMEOUT 120 FIXTURES_SETUP ros_bag)
+crvios_test_cost(ros.bag)
 
 if(NOT CRVIOS_ROS_NODE_FOUND)
   add_test(NAME ros.node_e2e COMMAND sh -c "echo 'skipped: roscpp/tf2_ros/nav_msgs not found at configure time (see ros/README.md)'; exit 77")

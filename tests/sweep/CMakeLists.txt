@@ -8,4 +8,5 @@ foreach(case parallel_resume slurm bad_input)
             ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sim_cache ${CMAKE_CURRENT_BINARY_DIR}/${case})
   set_tests_properties(sweep.${case} PROPERTIES LABELS "sweep;e2e" SKIP_RETURN_CODE 77 TIMEOUT 300
     RESOURCE_LOCK crvios_sweep_sim_cache)
+  crvios_test_cost(sweep.${case})
 endforeach()

@@ -9,7 +9,8 @@ set(CRVIOS_HOST_DEFINITIONS
   CRVIOS_VERSION="${PROJECT_VERSION}"
   CRVIOS_PLUGIN_BUILD_DIR="${CRVIOS_PLUGIN_OUTPUT_DIR}"
   CRVIOS_PLUGIN_INSTALL_DIR="${CMAKE_INSTALL_PREFIX}/${CRVIOS_PLUGIN_INSTALL_DIR}"
-  CRVIOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  CRVIOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CRVIOS_WORKER_INSTALL_PATH="${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/crvios-estimator-worker")
 
 file(GLOB module_dirs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*)
 set(CRVIOS_HOST_MODULES "")
@@ -52,6 +53,15 @@ target_link_libraries(crvios PRIVATE crvios_host CLI11::CLI11)
 # stage timings; goes away once bench reads them through the ABI.
 target_link_libraries(crvios PRIVATE crvios::estimator_common)
 crvios_warnings(crvios)
+
+# The child process of estimator isolation "process" (run/isolated_estimator.hpp);
+# the host finds it next to its own executable.
+add_executable(crvios-estimator-worker worker/estimator_worker.cpp src/run/worker_channel.cpp)
+target_include_directories(crvios-estimator-worker PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(crvios-estimator-worker PRIVATE crvios_host_plugin_host)
+crvios_warnings(crvios-estimator-worker)
+add_dependencies(crvios crvios-estimator-worker)
+install(TARGETS crvios-estimator-worker RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS crvios RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # `crvios plot` runs these from <prefix>/share/crvios/scripts in an install.
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot_run.py ${PROJECT_SOURCE_DIR}/scripts/plot_trajectory.py

@@ -16,3 +16,14 @@ foreach(case micro_clean sim_gt eval_evo plot)
             ${PROJECT_SOURCE_DIR} ${CRVIOS_SHARED_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sim_eval_${case})
   set_tests_properties(e2e.sim_eval.${case} PROPERTIES LABELS e2e SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+
+# Estimator isolation (issue 13): a plugin crashing or hanging on its N-th
+# frame in a worker process (the run completes, restarts counted), the same
+# crash in-process (the host dies, as documented), msckf isolated vs not.
+foreach(case crash hang in_process_crash msckf)
+  add_test(NAME e2e.isolation.${case}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e_isolation.py ${case} $<TARGET_FILE:crvios>
+            ${PROJECT_SOURCE_DIR} ${CRVIOS_SHARED_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/isolation_${case}
+            ${CRVIOS_BROKEN_PLUGIN_DIR})
+  set_tests_properties(e2e.isolation.${case} PROPERTIES LABELS "e2e;isolation" SKIP_RETURN_CODE 77 TIMEOUT 60)
+endforeach()

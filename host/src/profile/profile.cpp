@@ -32,6 +32,7 @@ const std::vector<std::string> kTopKeys = {"$schema", "name",          "descript
                                            "resources", "player",     "dataset",     "plugin_dirs", "output",
                                            "divergence"};
 const std::vector<std::string> kPluginKeys = {"plugin", "params", "config"};
+const std::vector<std::string> kEstimatorKeys = {"plugin", "params", "config", "isolation", "isolation_timeout_s"};
 const std::vector<std::string> kPlayerKeys = {"mode", "rate", "queue_size", "clock"};
 const std::vector<std::string> kDatasetKeys = {"cameras"};
 const std::vector<std::string> kDivergenceKeys = {"enabled",          "action",               "max_speed_mps",
@@ -47,10 +48,11 @@ const std::regex& name_pattern() {
   return re;
 }
 
-PluginSection parse_plugin(Checker& check, const json& j, const std::string& path) {
+PluginSection parse_plugin(Checker& check, const json& j, const std::string& path,
+                           const std::vector<std::string>& keys = kPluginKeys) {
   PluginSection section;
   section.json_path = path;
-  if (!check.object(j, path, kPluginKeys, {"plugin"})) return section;
+  if (!check.object(j, path, keys, {"plugin"})) return section;
   if (auto id = check.string(j, path, "plugin")) {
     if (!std::regex_match(*id, id_pattern()))
       check.error(child_path(path, "plugin"),
@@ -81,6 +83,14 @@ PluginSection parse_plugin(Checker& check, const json& j, const std::string& pat
       section.config_json = config.dump();
   }
   return section;
+}
+
+void parse_isolation(Checker& check, const json& j, IsolationSettings& out) {
+  const std::string path = "/estimator";
+  if (!j.is_object()) return;  // parse_plugin said so
+  if (auto mode = check.choice(j, path, "isolation", {"in_process", "process"}))
+    out.mode = *mode == "process" ? Isolation::Process : Isolation::InProcess;
+  if (auto t = check.number(j, path, "isolation_timeout_s", 0.0, 3600.0, /*min_exclusive=*/true)) out.timeout_s = *t;
 }
 
 void parse_player(Checker& check, const json& j, PlayerSettings& out) {
@@ -117,7 +127,10 @@ void parse_document(Checker& check, const json& j, const fs::path& base_dir, Pro
   }
   if (auto d = check.string(j, "", "description")) p.description = *d;
   check.string(j, "", "$schema");
-  if (j.contains("estimator")) p.estimator = parse_plugin(check, j.at("estimator"), "/estimator");
+  if (j.contains("estimator")) {
+    p.estimator = parse_plugin(check, j.at("estimator"), "/estimator", kEstimatorKeys);
+    parse_isolation(check, j.at("estimator"), p.isolation);
+  }
   if (j.contains("policies")) {
     const json& policies = j.at("policies");
     if (!policies.is_array()) {
@@ -178,6 +191,8 @@ json Profile::resolved() const {
   out["name"] = name;
   out["description"] = description;
   out["estimator"] = plugin_json(estimator);
+  out["estimator"]["isolation"] = isolation.mode == Isolation::Process ? "process" : "in_process";
+  out["estimator"]["isolation_timeout_s"] = isolation.timeout_s;
   out["policies"] = json::array();
   for (const auto& policy : policies) out["policies"].push_back(plugin_json(policy));
   out["resources"] = source.is_object() && source.contains("resources") ? source.at("resources") : json::object();

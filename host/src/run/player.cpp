@@ -11,6 +11,7 @@
 
 #include "crvios/host/error.hpp"
 #include "crvios/host/plugin_host/policy_chain.hpp"
+#include "crvios/host/run/isolated_estimator.hpp"
 #include "run/event_queue.hpp"
 
 #include <crvios/core/time/cpu_clock.hpp>
@@ -82,6 +83,8 @@ Player::Player(plugin_host::EstimatorInstance& estimator, std::vector<plugin_hos
   if (config_.divergence.enabled && config_.divergence.action == profile::DivergenceAction::Reset &&
       !config_.make_estimator)
     throw PluginError("player: divergence action reset needs a way to make a fresh estimator");
+  if (worker_link_of(estimator_) != nullptr && !config_.make_estimator)
+    throw PluginError("player: an isolated estimator needs a way to make a fresh one to replace a failed worker");
   const std::vector<crvios_param_info>& params = chain_.params();
   std::vector<bool> logged(params.size(), false);
   static const char* const kCanonical[] = CRVIOS_CANONICAL_PARAM_IDS;
@@ -125,6 +128,7 @@ class PlayerLoop {
     } else {
       cpu.cores = std::max(1u, std::thread::hardware_concurrency());
     }
+    link_ = worker_link_of(p_.estimator_);
     p_.chain_.start(cpu, p_.config_.frame_rate_hz);
     const int32_t rc = p_.estimator_.start();
     if (rc < 0)
@@ -139,6 +143,8 @@ class PlayerLoop {
   void consume(EventQueue& queue) {
     try {
       if (p_.monitor_ != nullptr) stats_.pinned = p_.monitor_->pin_current_thread();
+      // Restarted workers inherit it from this thread; the first one was made before.
+      if (stats_.pinned && link_ != nullptr) link_->adopt_affinity();
       const int64_t cpu_start = thread_cpu_ns();
       for (;;) {
         QueueItem item = queue.pop();
@@ -152,6 +158,7 @@ class PlayerLoop {
         } else {
           frame(item.event);
         }
+        if (link_ != nullptr && link_->failure()) restart_worker(item);
         if (stats_.stopped_diverged) {
           // Let the reader stop too; what is queued is not played.
           queue.abort();
@@ -159,6 +166,8 @@ class PlayerLoop {
         }
       }
       stats_.estimator_cpu_seconds = static_cast<double>(thread_cpu_ns() - cpu_start) * 1e-9;
+      stats_.worker_cpu_seconds =
+          static_cast<double>(worker_cpu_ns_done_ + (link_ != nullptr ? link_->worker_cpu_ns() : 0)) * 1e-9;
       const plugin_host::ChainStats& chain = p_.chain_.stats();
       stats_.param_changes_applied = chain.param_changes_applied;
       stats_.param_changes_refused = chain.param_changes_refused;
@@ -249,6 +258,7 @@ class PlayerLoop {
     record.kappa_f = p_.chain_.kappa_f();
     record.kappa_p = p_.chain_.kappa_p();
     ++stats_.frames_lost_lag;
+    if (recovering_) ++stats_.estimator_restarts[*recovering_].frames_lost;
     note_frame_time(item.event.t_ns);
     after_frame(record, item.event.t_ns, 0);
   }
@@ -259,6 +269,7 @@ class PlayerLoop {
   }
 
   void frame(SensorEvent& event) {
+    last_frame_index_ = event.frame_index;
     FrameRecord record;
     record.t_ns = event.t_ns;
     record.frame_index = event.frame_index;
@@ -292,6 +303,7 @@ class PlayerLoop {
     }
     record.status = status_;
     p_.chain_.finish(decision, fate);
+    if (recovering_ && !(link_ != nullptr && link_->failure())) recovered(record);
     if (divergence_) diverged(record);
     after_frame(record, event.t_ns, cpu_ns);
   }
@@ -317,16 +329,55 @@ class PlayerLoop {
             std::to_string(event.frame_index) + ": " + what);
     if (p_.observer_ != nullptr) p_.observer_->on_divergence(event, reset ? "reset" : "stop");
     if (reset) {
-      reset_estimator();
+      replace_estimator();
+      ++stats_.estimator_resets;
     } else {
       stats_.stopped_diverged = true;
     }
   }
 
+  /// The isolated estimator's worker crashed or hung in the call for `item`:
+  /// notes it, lets the observer flush every output, and replaces the
+  /// instance as a divergence reset does. The frame of the failed call is
+  /// already logged as failed.
+  void restart_worker(const QueueItem& item) {
+    const WorkerFailure failure = *link_->failure();
+    EstimatorRestart restart;
+    restart.t_ns = item.event.t_ns;
+    const bool in_frame = item.event.kind == SensorEvent::Kind::Frame;
+    restart.frame_index = in_frame ? item.event.frame_index : last_frame_index_;
+    restart.reason = failure.reason;
+    restart.detail = failure.detail;
+    restart.frames_lost = in_frame ? 1 : 0;
+    stats_.estimator_restarts.push_back(restart);
+    recovering_ = stats_.estimator_restarts.size() - 1;
+    restart_detected_ns_ = failure.detected_ns;
+    message("estimator " + p_.estimator_.plugin_id() + " at t_ns=" + std::to_string(restart.t_ns) + " frame " +
+            std::to_string(restart.frame_index) + ": " + failure.detail + "; restarting it (" +
+            std::to_string(stats_.estimator_restarts.size()) + ")");
+    if (p_.observer_ != nullptr) p_.observer_->on_estimator_restart(restart);
+    replace_estimator();
+  }
+
+  /// The first frame after a restart: processed by the new instance, or one more lost.
+  void recovered(const FrameRecord& record) {
+    EstimatorRestart& restart = stats_.estimator_restarts[*recovering_];
+    if (record.outcome != FrameOutcome::Processed) {
+      ++restart.frames_lost;
+      return;
+    }
+    const int64_t now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                               std::chrono::steady_clock::now().time_since_epoch())
+                               .count();
+    restart.recovery_seconds = static_cast<double>(now_ns - restart_detected_ns_) * 1e-9;
+    recovering_.reset();
+  }
+
   /// Replaces the estimator by a fresh instance with the parameter values
   /// in force now (the policies' changes included), started. The ABI has no
   /// reset call: destroy, create and start is the lifecycle every plugin has.
-  void reset_estimator() {
+  void replace_estimator() {
+    if (link_ != nullptr) worker_cpu_ns_done_ += link_->worker_cpu_ns();
     plugin_host::EstimatorInstance fresh = p_.config_.make_estimator();
     const std::vector<crvios_param_info>& params = p_.chain_.params();
     for (size_t i = 0; i < params.size(); ++i) {
@@ -343,10 +394,10 @@ class PlayerLoop {
       throw PluginError("reset: the fresh estimator " + fresh.plugin_id() + " refused to start (" + status_name(rc) +
                         "): " + fresh.last_error());
     p_.estimator_ = std::move(fresh);
+    link_ = worker_link_of(p_.estimator_);
     p_.stage_times_ = plugin_host::StageTimes(p_.estimator_.raw());
     status_ = CRVIOS_TRACKING_INITIALIZING;
     detector_.restart();
-    ++stats_.estimator_resets;
   }
 
   /// Gives the frame to the estimator; fills the record's outcome, CPU time,
@@ -372,7 +423,9 @@ class PlayerLoop {
     const auto wall0 = std::chrono::steady_clock::now();
     const int64_t cpu0 = thread_cpu_ns();
     const int32_t rc = p_.estimator_.add_frame(frame);
-    const int64_t cpu_ns = thread_cpu_ns() - cpu0;
+    // Isolated: the frame's CPU is the worker's in the call plus this
+    // thread's in passing it (what it costs, as in-process).
+    const int64_t cpu_ns = thread_cpu_ns() - cpu0 + (link_ != nullptr ? link_->last_frame_cpu_ns() : 0);
     if (p_.config_.mode == profile::PlayerMode::Realtime) {
       const int64_t board_ns = p_.monitor_ != nullptr ? p_.monitor_->emulated_frame_wall_ns(cpu_ns) : cpu_ns;
       if (virtual_realtime()) {
@@ -434,6 +487,11 @@ class PlayerLoop {
   std::deque<int64_t> virtual_starts_;  ///< start times of accepted frames, pruned at each arrival
   DivergenceDetector detector_;
   std::optional<DivergenceEvent> divergence_;  ///< met by the frame being handled
+  const WorkerLink* link_ = nullptr;  ///< of an isolated estimator, else null
+  std::optional<size_t> recovering_;  ///< the restart whose first processed frame is awaited
+  int64_t restart_detected_ns_ = 0;
+  int64_t worker_cpu_ns_done_ = 0;  ///< of the workers replaced so far
+  uint64_t last_frame_index_ = 0;
   std::exception_ptr failure_;
 };
 

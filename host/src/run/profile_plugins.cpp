@@ -4,6 +4,7 @@
 
 #include "crvios/host/error.hpp"
 #include "crvios/host/profile/param_check.hpp"
+#include "crvios/host/run/isolated_estimator.hpp"
 
 namespace crvios::run {
 
@@ -89,14 +90,31 @@ void check_and_set(Instance& instance, const PluginSection& section, const std::
   }
 }
 
+/// The profile's estimator, created in this process or in a worker
+/// (estimator.isolation), its parameters not set yet.
+plugin_host::EstimatorInstance create_estimator(const profile::Profile& profile, plugin_host::PluginRegistry& registry,
+                                                const crvios_calibration& calibration) {
+  if (profile.isolation.mode == profile::Isolation::InProcess)
+    return registry.create_estimator(profile.estimator.plugin, profile.estimator.config_json, calibration);
+  const plugin_host::PluginInfo* info = registry.find(profile.estimator.plugin);
+  if (info == nullptr || info->kind != CRVIOS_KIND_ESTIMATOR)
+    throw PluginError("no estimator plugin '" + profile.estimator.plugin + "' found");
+  IsolationSpec spec;
+  spec.library_path = info->path;
+  spec.plugin_id = profile.estimator.plugin;
+  spec.config_json = profile.estimator.config_json;
+  spec.calibration = calibration;
+  spec.timeout_s = profile.isolation.timeout_s;
+  return spawn_isolated_estimator(spec);
+}
+
 }  // namespace
 
 plugin_host::EstimatorInstance create_profile_estimator(const profile::Profile& profile,
                                                         plugin_host::PluginRegistry& registry,
                                                         const crvios_calibration& calibration) {
   std::vector<Issue> issues;
-  plugin_host::EstimatorInstance estimator =
-      registry.create_estimator(profile.estimator.plugin, profile.estimator.config_json, calibration);
+  plugin_host::EstimatorInstance estimator = create_estimator(profile, registry, calibration);
   check_and_set(estimator, profile.estimator, profile.file.string(), issues);
   if (!issues.empty()) throw PluginError(issues.front().str());
   return estimator;
@@ -108,7 +126,7 @@ ProfilePlugins create_profile_plugins(const profile::Profile& profile, plugin_ho
   const std::string file = profile.file.string();
   if (find_plugin(profile.estimator, CRVIOS_KIND_ESTIMATOR, registry, file, issues)) {
     try {
-      out.estimator = registry.create_estimator(profile.estimator.plugin, profile.estimator.config_json, calibration);
+      out.estimator = create_estimator(profile, registry, calibration);
       check_and_set(out.estimator, profile.estimator, file, issues);
     } catch (const PluginError& e) {
       issues.push_back(Issue{file, profile.estimator.json_path + "/config",

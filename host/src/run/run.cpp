@@ -37,6 +37,15 @@ json divergence_json(const DivergenceEvent& e) {
   return json{{"t_ns", e.t_ns}, {"frame_index", e.frame_index}, {"criterion", e.criterion}, {"reason", e.reason}};
 }
 
+json restart_json(const EstimatorRestart& r) {
+  return json{{"t_ns", r.t_ns},
+              {"frame_index", r.frame_index},
+              {"reason", r.reason},
+              {"detail", r.detail},
+              {"recovery_seconds", r.recovery_seconds >= 0 ? json(r.recovery_seconds) : json(nullptr)},
+              {"frames_lost", r.frames_lost}};
+}
+
 /// Counts, progress and the periodic partial summary, around the run log.
 class RunObserver : public PlayerObserver {
  public:
@@ -76,6 +85,13 @@ class RunObserver : public PlayerObserver {
     if (action == "reset") ++resets_;
     if (also_ != nullptr) also_->on_divergence(event, action);
   }
+  void on_estimator_restart(const EstimatorRestart& restart) override {
+    ++restarts_;
+    // The run log's lines are flushed as written; the summary is brought
+    // up to date before a fresh worker is made (which may fail in turn).
+    write_file_atomically(summary_path_, partial().dump(2) + "\n");
+    if (also_ != nullptr) also_->on_estimator_restart(restart);
+  }
   void on_frame(const FrameRecord& r) override {
     log_.on_frame(r);
     if (also_ != nullptr) also_->on_frame(r);
@@ -110,6 +126,7 @@ class RunObserver : public PlayerObserver {
     out["diverged"] = diverged_;
     if (diverged_) out["divergence"] = divergence_json(first_divergence_);
     out["estimator_resets"] = resets_;
+    out["estimator_restarts"] = restarts_;
     return out;
   }
 
@@ -121,7 +138,7 @@ class RunObserver : public PlayerObserver {
   json base_;
   double period_;
   std::chrono::steady_clock::time_point last_write_;
-  size_t frames_ = 0, processed_ = 0, dropped_ = 0, lost_ = 0, failed_ = 0, resets_ = 0;
+  size_t frames_ = 0, processed_ = 0, dropped_ = 0, lost_ = 0, failed_ = 0, resets_ = 0, restarts_ = 0;
   int64_t last_t_ns_ = 0;
   bool diverged_ = false;
   DivergenceEvent first_divergence_;
@@ -194,6 +211,7 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["player_mode"] = profile.player.mode == profile::PlayerMode::Realtime ? "realtime" : "offline";
   summary["player_rate"] = profile.player.rate;
   summary["queue_size"] = profile.player.queue_size;
+  summary["estimator_isolation"] = profile.isolation.mode == profile::Isolation::Process ? "process" : "in_process";
   const bool virtual_clock =
       profile.player.mode == profile::PlayerMode::Realtime &&
       (profile.player.clock == profile::PlayerClock::Virtual ||
@@ -240,7 +258,9 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
     throw OutputError(std::string(e.what()) + "; the run stopped after " + std::to_string(stopped["frames_total"].get<size_t>()) +
                       " frames; the outputs in " + result.out_dir.string() + " hold everything written before");
   }
-  const double cpu_seconds = static_cast<double>(process_cpu_ns() - cpu_start) * 1e-9;
+  // With an isolated estimator its worker processes' CPU time is part of the run's.
+  const double cpu_seconds =
+      static_cast<double>(process_cpu_ns() - cpu_start) * 1e-9 + result.stats.worker_cpu_seconds;
   progress.finish();
   for (size_t i = warnings_before; i < data.warnings().size(); ++i) log.on_message("dataset: " + data.warnings()[i]);
 
@@ -260,6 +280,10 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
     summary["divergences"].push_back(divergence_json(s.divergences[i]));
   summary["divergence_count"] = s.divergences.size();
   summary["estimator_resets"] = s.estimator_resets;
+  summary["estimator_restarts"] = s.estimator_restarts.size();
+  summary["estimator_restart_events"] = json::array();
+  for (size_t i = 0; i < s.estimator_restarts.size() && i < 100; ++i)
+    summary["estimator_restart_events"].push_back(restart_json(s.estimator_restarts[i]));
   summary["frames_total"] = s.frames_total;
   summary["frames_processed"] = s.frames_processed;
   summary["frames_dropped_policy"] = s.frames_dropped_policy;
@@ -295,7 +319,8 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   }
   summary["cpu_seconds"] = cpu_seconds;
   summary["cpu_usage_percent"] = sequence_seconds > 0 ? cpu_seconds / sequence_seconds * 100.0 : 0.0;
-  summary["estimator_cpu_seconds"] = s.estimator_cpu_seconds;
+  summary["estimator_cpu_seconds"] = s.estimator_cpu_seconds + s.worker_cpu_seconds;
+  if (profile.isolation.mode == profile::Isolation::Process) summary["estimator_worker_cpu_seconds"] = s.worker_cpu_seconds;
   summary["estimator_thread_pinned"] = s.pinned;
   summary["parameters_final"] = json::object();
   for (const auto& [id, value] : player.final_params()) summary["parameters_final"][id] = value;

@@ -9,18 +9,27 @@
  *   "speed"      v_w_i.x is 500 m/s (the position still moves at 1 m/s)
  *   "covariance" the position variances are 1e8 m^2 (sigma 10 km)
  * Config: {"fault_frame": N, "fault": "..."}; without fault_frame it never
- * faults. Built outside the plugin directory, as the other faulty fixtures. */
+ * faults. Built outside the plugin directory, as the other faulty fixtures.
+ *
+ * The same library has two estimators for estimator isolation (the host's
+ * worker process): "crash_on_frame" raises SIGSEGV and "hang_on_frame"
+ * sleeps forever in add_frame of their fault_frame-th frame (config
+ * {"fault_frame": N}, required), with the same state as "diverging" until then. */
+#define _POSIX_C_SOURCE 200809L
+
 #include <crvios/crvios.h>
 
 #include <math.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "fixture_entry.h"
 
 /* FAULT_REINIT is no fault: the estimator re-initializes on the fault frame
  * (no state) and goes on 1 km away, in a world frame of its own. */
-enum fault { FAULT_NONE, FAULT_NAN, FAULT_JUMP, FAULT_SPEED, FAULT_COVARIANCE, FAULT_REINIT };
+enum fault { FAULT_NONE, FAULT_NAN, FAULT_JUMP, FAULT_SPEED, FAULT_COVARIANCE, FAULT_REINIT, FAULT_CRASH, FAULT_HANG };
 
 typedef struct diverging {
   crvios_estimator vtable;
@@ -102,6 +111,8 @@ static int32_t add_imu(const crvios_estimator* e, const crvios_imu_sample* s) {
 static int32_t add_frame(const crvios_estimator* e, const crvios_frame* f) {
   diverging* d = self_of(e);
   if (!d->started) return CRVIOS_ERR_BAD_STATE;
+  if (d->frames == d->fault_frame && d->fault == FAULT_CRASH) raise(SIGSEGV);
+  while (d->frames == d->fault_frame && d->fault == FAULT_HANG) sleep(1);
   if (d->frames == 0) d->first_t_ns = f->t_ns;
   d->last_t_ns = f->t_ns;
   ++d->frames;
@@ -159,12 +170,23 @@ static const void* get_extension(const crvios_estimator* e, const char* id) {
 static const crvios_estimator* create_estimator(const char* id, const crvios_estimator_config* config, char* error,
                                                 uint32_t error_size) {
   diverging* d;
-  if (id == NULL || strcmp(id, "diverging") != 0 || config == NULL || config->config_json == NULL) return NULL;
+  enum fault implied = FAULT_NONE;
+  if (id == NULL || config == NULL || config->config_json == NULL) return NULL;
+  if (strcmp(id, "crash_on_frame") == 0) implied = FAULT_CRASH;
+  else if (strcmp(id, "hang_on_frame") == 0) implied = FAULT_HANG;
+  else if (strcmp(id, "diverging") != 0) return NULL;
   d = (diverging*)calloc(1, sizeof *d);
   if (d == NULL) return NULL;
-  if (!parse_config(d, config->config_json)) {
+  if (implied != FAULT_NONE) {
+    (void)parse_config(d, config->config_json);
+    d->fault = implied;
+  }
+  if (implied != FAULT_NONE ? d->fault_frame < 0 : !parse_config(d, config->config_json)) {
     if (error != NULL && error_size > 0) {
-      strncpy(error, "expected {\"fault_frame\": N, \"fault\": \"nan|jump|speed|covariance\"}", error_size - 1);
+      strncpy(error,
+              implied != FAULT_NONE ? "expected {\"fault_frame\": N}"
+                                    : "expected {\"fault_frame\": N, \"fault\": \"nan|jump|speed|covariance\"}",
+              error_size - 1);
       error[error_size - 1] = '\0';
     }
     free(d);
@@ -187,18 +209,22 @@ static const crvios_estimator* create_estimator(const char* id, const crvios_est
   return &d->vtable;
 }
 
-static const crvios_plugin_descriptor k_descriptor = {
-    sizeof(crvios_plugin_descriptor), CRVIOS_KIND_ESTIMATOR, "diverging", "Diverging (test fixture)", "1.0.0",
-    "crvios", "Moves at 1 m/s along x, then reports a NaN pose, a 1 km jump, 500 m/s or a blown-up covariance."};
+static const crvios_plugin_descriptor k_descriptors[] = {
+    {sizeof(crvios_plugin_descriptor), CRVIOS_KIND_ESTIMATOR, "diverging", "Diverging (test fixture)", "1.0.0",
+     "crvios", "Moves at 1 m/s along x, then reports a NaN pose, a 1 km jump, 500 m/s or a blown-up covariance."},
+    {sizeof(crvios_plugin_descriptor), CRVIOS_KIND_ESTIMATOR, "crash_on_frame", "Crash on frame N (test fixture)",
+     "1.0.0", "crvios", "Moves at 1 m/s along x; raises SIGSEGV in add_frame of its fault_frame-th frame."},
+    {sizeof(crvios_plugin_descriptor), CRVIOS_KIND_ESTIMATOR, "hang_on_frame", "Hang on frame N (test fixture)",
+     "1.0.0", "crvios", "Moves at 1 m/s along x; never returns from add_frame of its fault_frame-th frame."}};
 
 static int32_t lib_init(const crvios_host* host) {
   (void)host;
   return CRVIOS_OK;
 }
 static void lib_deinit(void) {}
-static uint32_t lib_plugin_count(void) { return 1; }
+static uint32_t lib_plugin_count(void) { return 3; }
 static const crvios_plugin_descriptor* lib_plugin_descriptor(uint32_t index) {
-  return index == 0 ? &k_descriptor : NULL;
+  return index < 3 ? &k_descriptors[index] : NULL;
 }
 /* No policies and no library extensions: both lookups find nothing. */
 static const crvios_policy* lib_create_policy(const char* id, const crvios_policy_config* config, char* error,

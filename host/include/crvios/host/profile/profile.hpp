@@ -60,6 +60,16 @@ struct DivergenceSettings {
   int max_resets = 10;
 };
 
+/// estimator.isolation: where the estimator plugin runs. Process: in a child
+/// process (crvios-estimator-worker) that the host replaces when it crashes
+/// or does not answer a call within timeout_s (crvios/host/run/isolated_estimator.hpp).
+enum class Isolation { InProcess, Process };
+
+struct IsolationSettings {
+  Isolation mode = Isolation::InProcess;
+  double timeout_s = 5.0;  ///< estimator.isolation_timeout_s
+};
+
 struct DatasetSettings {
   int cameras = 2;  ///< 1 (mono, cam0) or 2 (stereo)
 };
@@ -73,6 +83,7 @@ struct Profile {
   std::string name;
   std::string description;
   PluginSection estimator;
+  IsolationSettings isolation;  ///< of the estimator
   std::vector<PluginSection> policies;  ///< in composition order
   resources::ResourceSettings resources;
   PlayerSettings player;

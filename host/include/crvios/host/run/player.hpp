@@ -106,6 +106,21 @@ struct FrameRecord {
   std::vector<int64_t> stage_ns;
 };
 
+/// The isolated estimator's worker crashed or hung (isolated_estimator.hpp)
+/// and was replaced.
+struct EstimatorRestart {
+  int64_t t_ns = 0;          ///< sequence time of the event in the failed call
+  uint64_t frame_index = 0;  ///< the frame being handled (for an IMU sample: the last frame seen)
+  std::string reason;        ///< WorkerFailure::reason: "SIGSEGV", "timeout", "exit 3" ...
+  std::string detail;        ///< WorkerFailure::detail
+  /// From the failure's detection to the first frame the new instance
+  /// processed, s; < 0 when the run ended before that.
+  double recovery_seconds = -1;
+  /// Incoming frames from the failure (the frame of the failed call
+  /// included) up to that first processed frame, not processed.
+  size_t frames_lost = 0;
+};
+
 class PlayerObserver {
  public:
   virtual ~PlayerObserver() = default;
@@ -122,6 +137,9 @@ class PlayerObserver {
   /// The state after a processed frame diverged (before that frame's
   /// on_frame); `action` is "reset" or "stop", what the player does now.
   virtual void on_divergence(const DivergenceEvent& /*event*/, const std::string& /*action*/) {}
+  /// The isolated estimator's worker failed; called before the fresh
+  /// instance is made (frames_lost and recovery_seconds are not known yet).
+  virtual void on_estimator_restart(const EstimatorRestart& /*restart*/) {}
 };
 
 struct PlayerConfig {
@@ -144,7 +162,9 @@ struct PlayerConfig {
   /// parameter values and started; it sees the stream from the next event.
   profile::DivergenceSettings divergence;
   /// A new estimator as the profile makes it (created, profile parameters
-  /// set, not started). Needed for DivergenceAction::Reset.
+  /// set, not started). Needed for DivergenceAction::Reset and for an
+  /// isolated estimator (a worker that crashes or hangs is replaced the same
+  /// way: the parameter values in force, started, fed from the next event).
   std::function<plugin_host::EstimatorInstance()> make_estimator;
 };
 
@@ -174,6 +194,9 @@ struct PlayerStats {
   /// Every divergence met, in stream order; the first one marks the run diverged.
   std::vector<DivergenceEvent> divergences;
   size_t estimator_resets = 0;
+  /// Isolated estimator: every worker failure, each followed by a fresh instance.
+  std::vector<EstimatorRestart> estimator_restarts;
+  double worker_cpu_seconds = 0;  ///< isolated estimator: CPU time of its worker processes
   /// The run stopped at divergences.back(), before the end of the stream.
   bool stopped_diverged = false;
 };

@@ -346,3 +346,29 @@ TEST_CASE("the divergence section: defaults, values, and refusals with their JSO
   CHECK(any_issue(issues, "/divergence/max_resets", "found number -1"));
   CHECK(issues.size() == 4);
 }
+
+TEST_CASE("estimator isolation: default in_process, process with its timeout, refusals with their JSON paths") {
+  Profile p;
+  REQUIRE(issues_of(R"({"name": "m", "estimator": {"plugin": "x"}})", &p).empty());
+  CHECK(p.isolation.mode == crvios::profile::Isolation::InProcess);
+  CHECK(p.isolation.timeout_s == 5.0);
+  CHECK(p.resolved()["estimator"]["isolation"] == "in_process");
+
+  REQUIRE(issues_of(R"({"name": "m", "estimator": {"plugin": "x", "isolation": "process", "isolation_timeout_s": 0.5}})",
+                    &p)
+              .empty());
+  CHECK(p.isolation.mode == crvios::profile::Isolation::Process);
+  CHECK(p.isolation.timeout_s == 0.5);
+  CHECK(p.resolved()["estimator"]["isolation"] == "process");
+  CHECK(p.resolved()["estimator"]["isolation_timeout_s"] == 0.5);
+
+  const auto issues = issues_of(R"({"name": "m", "estimator": {"plugin": "x", "isolation": "proces",
+    "isolation_timeout_s": 0}, "policies": [{"plugin": "y", "isolation": "process"}]})");
+  CHECK(any_issue(issues, "/estimator/isolation", "did you mean 'process'?"));
+  CHECK(any_issue(issues, "/estimator/isolation_timeout_s", "found number 0"));
+  // A policy runs where the policy chain runs: in the host.
+  CHECK(any_issue(issues, "/policies/0/isolation", "unknown key"));
+  CHECK(issues.size() == 3);
+  CHECK(any_issue(issues_of(R"({"name": "m", "estimator": {"plugin": "x", "isolation_timeout": 1}})"),
+                  "/estimator/isolation_timeout", "isolation_timeout_s"));
+}

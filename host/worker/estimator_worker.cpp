@@ -3,9 +3,11 @@
 // and serves the host's calls on descriptor 3, one at a time, reading the
 // frames' images from the shared memory on descriptor 4; it ends when the
 // host says so or closes the socket. Started only by the host.
+#include <malloc.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -45,6 +47,10 @@ class Server {
       if (channel_.receive(payload.data(), payload.size(), -1) != w::Channel::Status::Ok) return 0;
       const auto op = static_cast<w::Op>(request.op);
       w::Reader in(payload.data(), payload.size());
+      if (op == w::Op::AddImu) {
+        imu(in);
+        continue;
+      }
       w::Writer out;
       const int64_t cpu0 = cpu_ns(CLOCK_THREAD_CPUTIME_ID);
       int32_t rc = serve(op, in, out);
@@ -60,6 +66,11 @@ class Server {
       reply.payload_size = static_cast<uint32_t>(out.bytes().size());
       reply.call_cpu_ns = cpu1 - cpu0;
       reply.process_cpu_ns = cpu_ns(CLOCK_PROCESS_CPUTIME_ID);
+      reply.imu_refused = imu_refused_;
+      reply.imu_rc = imu_rc_;
+      reply.imu_t_ns = imu_t_ns_;
+      std::memcpy(reply.imu_error, imu_error_, sizeof reply.imu_error);
+      imu_refused_ = 0;
       if (channel_.send(&reply, sizeof reply, out.bytes()) != w::Channel::Status::Ok) return 0;
       if (op == w::Op::Quit) return 0;
     }
@@ -67,6 +78,20 @@ class Server {
 
  private:
   const crvios_estimator* raw() const { return estimator_.raw(); }
+
+  /// An AddImu request: no reply of its own; a refusal is reported with the next reply.
+  void imu(w::Reader& in) {
+    const auto sample = in.get<crvios_imu_sample>();
+    const int32_t rc = !in.ok() ? CRVIOS_ERR_INVALID_ARGUMENT
+                       : estimator_ ? raw()->add_imu(raw(), &sample)
+                                    : CRVIOS_ERR_BAD_STATE;
+    if (rc >= 0) return;
+    if (imu_refused_++ > 0) return;
+    imu_rc_ = rc;
+    imu_t_ns_ = sample.t_ns;
+    std::memset(imu_error_, 0, sizeof imu_error_);
+    if (estimator_) raw()->last_error(raw(), imu_error_, sizeof imu_error_);
+  }
 
   int32_t serve(w::Op op, w::Reader& in, w::Writer& out) {
     if (op == w::Op::Create) return create(in, out);
@@ -97,10 +122,7 @@ class Server {
         return e->param_set(e, id.c_str(), in.get<double>());
       }
       case w::Op::Start: return e->start(e);
-      case w::Op::AddImu: {
-        const auto sample = in.get<crvios_imu_sample>();
-        return in.ok() ? e->add_imu(e, &sample) : CRVIOS_ERR_INVALID_ARGUMENT;
-      }
+      case w::Op::Sync: return CRVIOS_OK;
       case w::Op::AddFrame: return frame(in, out);
       case w::Op::GetState: {
         crvios_state state{};
@@ -205,7 +227,25 @@ class Server {
     f.image_count = header.image_count;
     f.t_ns = header.t_ns;
     f.images = images.data();
-    return raw()->add_frame(raw(), &f);
+    const int32_t rc = raw()->add_frame(raw(), &f);
+    if (rc >= 0) after_frame(out);
+    return rc;
+  }
+
+  /// What the player asks after an accepted frame, asked now (getters: the
+  /// estimator's state is the same whether they run here or a call later).
+  void after_frame(w::Writer& out) {
+    const crvios_estimator* e = raw();
+    w::FrameAfter after;
+    after.stats.struct_size = sizeof after.stats;
+    after.stats_rc = e->get_frame_stats(e, &after.stats);
+    after.state.struct_size = sizeof after.state;
+    after.state_rc = e->get_state(e, &after.state);
+    if (const crvios_stage_times_ext* ext = stage_times()) {
+      after.stage_count = std::min<uint32_t>(ext->stage_count(e), CRVIOS_MAX_STAGES);
+      after.stages_rc = ext->last_frame(e, &after.stage_t_ns, after.stage_ns, after.stage_count);
+    }
+    out.put(after);
   }
 
   w::Channel channel_;
@@ -213,6 +253,10 @@ class Server {
   EstimatorInstance estimator_;  // after library_: destroyed first
   void* mapped_ = nullptr;
   uint64_t mapped_size_ = 0;
+  uint32_t imu_refused_ = 0;  ///< since the last reply
+  int32_t imu_rc_ = 0;
+  int64_t imu_t_ns_ = 0;
+  char imu_error_[sizeof(w::ReplyHeader::imu_error)] = {0};
 };
 
 }  // namespace
@@ -224,6 +268,14 @@ int main(int argc, char** argv) {
                  "estimator.isolation \"process\"); the host starts it, it is not meant to be run by hand\n");
     return 2;
   }
+  // The plugin runs on this process's main thread, whose malloc arena
+  // gives freed memory back at once (brk trimming, and buffers above the
+  // mmap threshold unmapped): a frame's image pyramids then fault their
+  // pages in again on every frame, measurably (page faults +40 % over a run,
+  // each one a trap on a virtual machine). Keep freed memory for the next
+  // frame, as the host's estimator thread's arena does in-process.
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   Server server;
   return server.run();
 }

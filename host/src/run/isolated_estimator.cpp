@@ -17,6 +17,7 @@
 #include <cstring>
 #include <filesystem>
 #include <thread>
+#include <utility>
 
 #include "crvios/host/error.hpp"
 #include "run/worker_protocol.hpp"
@@ -53,6 +54,7 @@ const char* op_name(Op op) {
     case Op::StageInfo: return "stage_info";
     case Op::StageLastFrame: return "last_frame";
     case Op::Quit: return "destroy";
+    case Op::Sync: return "add_imu";
   }
   return "?";
 }
@@ -106,6 +108,7 @@ class WorkerProxy final : public WorkerLink {
   int64_t last_frame_cpu_ns() const override { return last_frame_cpu_ns_; }
   int64_t worker_cpu_ns() const override { return worker_cpu_ns_; }
   int pid() const override { return static_cast<int>(pid_); }
+  std::vector<ImuRefusal> take_imu_refusals() const override { return std::exchange(imu_refusals_, {}); }
   void adopt_affinity() const override {
     cpu_set_t set;
     CPU_ZERO(&set);
@@ -178,8 +181,12 @@ class WorkerProxy final : public WorkerLink {
     pid_ = -1;
   }
 
+  static std::string during(Op op, bool with_imu) {
+    return std::string(op_name(op)) + (with_imu ? " (or the IMU samples sent before it)" : "");
+  }
+
   /// The worker stopped answering `op` (the socket closed or broke): what it died of.
-  void died(Op op) {
+  void died(Op op, bool with_imu = false) {
     int status = 0;
     std::string reason = "closed";
     if (reap(1'000'000'000, status)) {
@@ -192,14 +199,14 @@ class WorkerProxy final : public WorkerLink {
     } else {
       kill_and_reap(status);
     }
-    fail(reason, "estimator worker (" + spec_.plugin_id + ") ended during " + op_name(op) +
+    fail(reason, "estimator worker (" + spec_.plugin_id + ") ended during " + during(op, with_imu) +
                      (reason == "closed" ? ": it closed the connection (killed)" : ": " + reason));
   }
 
-  void timed_out(Op op, double timeout_s) {
+  void timed_out(Op op, bool with_imu, double timeout_s) {
     int status = 0;
     kill_and_reap(status);
-    fail("timeout", "estimator worker (" + spec_.plugin_id + ") did not answer " + op_name(op) + " within " +
+    fail("timeout", "estimator worker (" + spec_.plugin_id + ") did not answer " + during(op, with_imu) + " within " +
                         number_text(timeout_s) + " s (estimator.isolation_timeout_s); killed");
   }
 
@@ -207,21 +214,26 @@ class WorkerProxy final : public WorkerLink {
     failure_ = WorkerFailure{reason, detail, monotonic_ns()};
   }
 
-  /// One call: the request, then its reply within `timeout_s`. The status
-  /// the worker's plugin returned, or CRVIOS_ERR_INTERNAL once the worker
-  /// is gone (failure() says why).
+  /// One call: the IMU samples waiting (add_imu), the request, then its
+  /// reply within `timeout_s`. The status the worker's plugin returned, or
+  /// CRVIOS_ERR_INTERNAL once the worker is gone (failure() says why).
   int32_t call(Op op, const Writer& payload, double timeout_s, std::vector<uint8_t>* reply = nullptr) {
+    after_valid_ = false;
     if (failure_) return CRVIOS_ERR_INTERNAL;
     RequestHeader request;
     request.op = static_cast<uint32_t>(op);
     request.payload_size = static_cast<uint32_t>(payload.bytes().size());
-    if (channel_.send(&request, sizeof request, payload.bytes()) != Channel::Status::Ok) {
-      died(op);
+    const bool with_imu = !pending_imu_.empty();
+    const Channel::Status sent = channel_.send(&request, sizeof request, payload.bytes(), pending_imu_);
+    pending_imu_.clear();
+    pending_imu_count_ = 0;
+    if (sent != Channel::Status::Ok) {
+      died(op, with_imu);
       return CRVIOS_ERR_INTERNAL;
     }
-    const int64_t deadline = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);
+    const auto timeout_ns = static_cast<int64_t>(timeout_s * 1e9);
     ReplyHeader header;
-    Channel::Status got = channel_.receive(&header, sizeof header, deadline);
+    Channel::Status got = channel_.receive(&header, sizeof header, timeout_ns);
     std::vector<uint8_t> body;
     if (got == Channel::Status::Ok) {
       if (header.payload_size > worker::kMaxPayload) {
@@ -231,18 +243,28 @@ class WorkerProxy final : public WorkerLink {
         return CRVIOS_ERR_INTERNAL;
       }
       body.resize(header.payload_size);
-      got = channel_.receive(body.data(), body.size(), deadline);
+      got = channel_.receive(body.data(), body.size(), timeout_ns);
     }
     if (got == Channel::Status::Timeout) {
-      timed_out(op, timeout_s);
+      timed_out(op, with_imu, timeout_s);
       return CRVIOS_ERR_INTERNAL;
     }
     if (got == Channel::Status::Closed) {
-      died(op);
+      died(op, with_imu);
       return CRVIOS_ERR_INTERNAL;
     }
     worker_cpu_ns_ = header.process_cpu_ns;
-    if (op == Op::AddFrame) last_frame_cpu_ns_ = header.call_cpu_ns;
+    if (header.imu_refused > 0) {
+      header.imu_error[sizeof header.imu_error - 1] = '\0';
+      imu_refusals_.push_back(ImuRefusal{header.imu_t_ns, header.imu_rc, header.imu_error, header.imu_refused});
+    }
+    if (op == Op::AddFrame) {
+      last_frame_cpu_ns_ = header.call_cpu_ns;
+      if (header.rc >= 0 && body.size() == sizeof after_) {
+        std::memcpy(&after_, body.data(), sizeof after_);
+        after_valid_ = true;
+      }
+    }
     if (reply != nullptr) *reply = std::move(body);
     return header.rc;
   }
@@ -269,7 +291,7 @@ class WorkerProxy final : public WorkerLink {
       quit.op = static_cast<uint32_t>(Op::Quit);
       ReplyHeader header;
       if (channel_.send(&quit, sizeof quit, {}) == Channel::Status::Ok)
-        (void)channel_.receive(&header, sizeof header, monotonic_ns() + 2'000'000'000);
+        (void)channel_.receive(&header, sizeof header, 2'000'000'000);
     }
     int status = 0;
     if (pid_ > 0 && !reap(1'000'000'000, status)) kill_and_reap(status);
@@ -357,20 +379,42 @@ class WorkerProxy final : public WorkerLink {
     WorkerProxy* p = self(e);
     return p->call(Op::Start, Writer(), p->setup_timeout());
   }
+  /// Answers at once: the sample goes with the next request, whose reply
+  /// says whether it was refused (take_imu_refusals). A long run of samples
+  /// without a frame is flushed every kImuBatch.
   static int32_t add_imu(const crvios_estimator* e, const crvios_imu_sample* sample) {
     if (sample == nullptr) return CRVIOS_ERR_INVALID_ARGUMENT;
-    Writer w;
-    w.put(*sample);
-    return self(e)->call(Op::AddImu, w);
+    WorkerProxy* p = self(e);
+    if (p->failure_) return CRVIOS_ERR_INTERNAL;
+    p->after_valid_ = false;
+    RequestHeader request;
+    request.op = static_cast<uint32_t>(Op::AddImu);
+    request.payload_size = sizeof *sample;
+    const auto* h = reinterpret_cast<const uint8_t*>(&request);
+    const auto* b = reinterpret_cast<const uint8_t*>(sample);
+    p->pending_imu_.insert(p->pending_imu_.end(), h, h + sizeof request);
+    p->pending_imu_.insert(p->pending_imu_.end(), b, b + sizeof *sample);
+    if (++p->pending_imu_count_ >= kImuBatch) p->call(Op::Sync, Writer());
+    return p->failure_ ? CRVIOS_ERR_INTERNAL : CRVIOS_OK;
   }
   static int32_t add_frame(const crvios_estimator* e, const crvios_frame* frame) { return self(e)->frame(frame); }
   static int32_t get_state(const crvios_estimator* e, crvios_state* out) {
+    WorkerProxy* p = self(e);
+    if (p->after_valid_ && out != nullptr && out->struct_size == sizeof *out) {
+      *out = p->after_.state;
+      return p->after_.state_rc;
+    }
     Writer w;
-    return self(e)->fill(Op::GetState, w, out);
+    return p->fill(Op::GetState, w, out);
   }
   static int32_t get_frame_stats(const crvios_estimator* e, crvios_frame_stats* out) {
+    WorkerProxy* p = self(e);
+    if (p->after_valid_ && out != nullptr && out->struct_size == sizeof *out) {
+      *out = p->after_.stats;
+      return p->after_.stats_rc;
+    }
     Writer w;
-    return self(e)->fill(Op::GetFrameStats, w, out);
+    return p->fill(Op::GetFrameStats, w, out);
   }
   static uint32_t last_error(const crvios_estimator* e, char* buffer, uint32_t size) {
     WorkerProxy* p = self(e);
@@ -409,6 +453,14 @@ class WorkerProxy final : public WorkerLink {
   }
   static int32_t stage_last_frame(const crvios_estimator* e, int64_t* t_ns, int64_t* stage_ns, uint32_t capacity) {
     if (t_ns == nullptr || (stage_ns == nullptr && capacity > 0)) return CRVIOS_ERR_INVALID_ARGUMENT;
+    WorkerProxy* p = self(e);
+    if (p->after_valid_ && p->after_.stages_rc != CRVIOS_ERR_UNSUPPORTED && capacity >= p->after_.stage_count) {
+      if (p->after_.stages_rc == CRVIOS_OK) {
+        *t_ns = p->after_.stage_t_ns;
+        std::copy(p->after_.stage_ns, p->after_.stage_ns + p->after_.stage_count, stage_ns);
+      }
+      return p->after_.stages_rc;
+    }
     Writer w;
     w.put(capacity);
     std::vector<uint8_t> reply;
@@ -434,6 +486,12 @@ class WorkerProxy final : public WorkerLink {
   std::string error_;  ///< a host-side error of the last call, for last_error
   int64_t last_frame_cpu_ns_ = 0;
   int64_t worker_cpu_ns_ = 0;
+  static constexpr size_t kImuBatch = 64;
+  std::vector<uint8_t> pending_imu_;  ///< AddImu requests not sent yet
+  size_t pending_imu_count_ = 0;
+  mutable std::vector<ImuRefusal> imu_refusals_;
+  worker::FrameAfter after_{};  ///< what came with the last add_frame's reply
+  bool after_valid_ = false;    ///< no call since that reply
 };
 
 }  // namespace

@@ -158,6 +158,7 @@ class PlayerLoop {
         } else {
           frame(item.event);
         }
+        if (link_ != nullptr) worker_imu_refusals();
         if (link_ != nullptr && link_->failure()) restart_worker(item);
         if (stats_.stopped_diverged) {
           // Let the reader stop too; what is queued is not played.
@@ -224,11 +225,20 @@ class PlayerLoop {
   void imu(const crvios_imu_sample& sample) {
     ++stats_.imu_samples;
     const int32_t rc = p_.estimator_.add_imu(sample);
-    if (rc < 0) {
-      if (stats_.imu_refused++ < 5)
-        message("estimator refused IMU sample at t_ns=" + std::to_string(sample.t_ns) + " " + estimator_failure(rc));
-    }
+    if (rc < 0) imu_refused(sample.t_ns, 1, estimator_failure(rc));
     p_.chain_.add_imu(sample);
+  }
+
+  void imu_refused(int64_t t_ns, size_t count, const std::string& why) {
+    if (stats_.imu_refused < 5) message("estimator refused IMU sample at t_ns=" + std::to_string(t_ns) + " " + why);
+    stats_.imu_refused += count;
+  }
+
+  /// An isolated estimator answers add_imu at once; its worker's refusals
+  /// come with a later reply.
+  void worker_imu_refusals() {
+    for (const ImuRefusal& r : link_->take_imu_refusals())
+      imu_refused(r.t_ns, r.count, "(" + status_name(r.status) + "): " + r.error);
   }
 
   void after_frame(FrameRecord& record, int64_t t_ns, int64_t cpu_ns) {

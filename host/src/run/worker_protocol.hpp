@@ -7,6 +7,12 @@
 // times (the host accounts them to the frame and to the run). Both ends
 // are the same build, so structs travel as their bytes.
 //
+// Two exceptions keep the round trips (a context switch each way, costly
+// on a virtual machine) to one per frame: add_imu has no reply of its own
+// (the samples go with the next request; the reply of that one says which
+// were refused), and add_frame's reply carries what the player asks next
+// (frame stats, state, stage times), taken by the worker right after it.
+//
 // The worker's descriptors: 3 is its end of the socket, 4 the shared
 // memory file (posix_spawn's dup2 puts them there).
 #pragma once
@@ -16,6 +22,8 @@
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include <crvios/crvios.h>
 
 namespace crvios::run::worker {
 
@@ -42,6 +50,7 @@ enum class Op : uint32_t {
   StageInfo,      ///< u32 index, u32 struct_size -> crvios_stage_info bytes
   StageLastFrame, ///< u32 capacity -> int64 t_ns, capacity x int64
   Quit,           ///< the worker destroys the instance and exits 0
+  Sync,           ///< nothing; its reply reports the IMU samples sent before it
 };
 
 struct RequestHeader {
@@ -54,6 +63,24 @@ struct ReplyHeader {
   uint32_t payload_size = 0;
   int64_t call_cpu_ns = 0;     ///< the worker thread's CPU time in this call
   int64_t process_cpu_ns = 0;  ///< the worker process's CPU time so far
+  /// The AddImu requests since the previous reply that the estimator refused,
+  /// and the first of them: its status, time and error text.
+  uint32_t imu_refused = 0;
+  int32_t imu_rc = 0;
+  int64_t imu_t_ns = 0;
+  char imu_error[160] = {0};
+};
+
+/// What follows AddFrame's reply when the frame was accepted (rc >= 0).
+struct FrameAfter {
+  int32_t stats_rc = 0;
+  int32_t state_rc = 0;
+  crvios_frame_stats stats{};
+  crvios_state state{};
+  int32_t stages_rc = CRVIOS_ERR_UNSUPPORTED;  ///< last_frame's, UNSUPPORTED without the extension
+  uint32_t stage_count = 0;
+  int64_t stage_t_ns = 0;
+  int64_t stage_ns[CRVIOS_MAX_STAGES] = {0};
 };
 
 struct FrameHeader {
@@ -143,14 +170,19 @@ class Channel {
   explicit Channel(int fd) : fd_(fd) {}
   int fd() const { return fd_; }
 
-  /// Writes `header` then `payload`; Closed when the peer is gone.
-  Status send(const void* header, size_t header_size, const std::vector<uint8_t>& payload) const;
-  /// Reads exactly `size` bytes, waiting at most until `deadline_ns`
-  /// (CLOCK_MONOTONIC; < 0: no limit).
-  Status receive(void* out, size_t size, int64_t deadline_ns) const;
+  /// Writes `before`, `header` then `payload` in one go; Closed when the peer is gone.
+  Status send(const void* header, size_t header_size, const std::vector<uint8_t>& payload,
+              const std::vector<uint8_t>& before = {}) const;
+  /// Reads exactly `size` bytes, waiting at most `timeout_ns` for each
+  /// piece (< 0: no limit); what has arrived is taken first.
+  Status receive(void* out, size_t size, int64_t timeout_ns);
 
  private:
+  bool fill(int64_t timeout_ns);
   int fd_ = -1;
+  int64_t socket_timeout_ns_ = -1;  ///< SO_RCVTIMEO as set (-1: none)
+  std::vector<uint8_t> buffer_;     ///< received, not taken yet: [begin_, end_)
+  size_t begin_ = 0, end_ = 0;
 };
 
 /// CLOCK_MONOTONIC now, ns.

@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "crvios/host/plugin_host/instances.hpp"
 
@@ -52,6 +53,15 @@ struct WorkerFailure {
   int64_t detected_ns = 0;  ///< CLOCK_MONOTONIC
 };
 
+/// add_imu samples the worker's estimator refused (add_imu answers at once
+/// on the host's side; the worker's answers come with the next reply).
+struct ImuRefusal {
+  int64_t t_ns = 0;  ///< the first refused sample of a batch
+  int32_t status = 0;
+  std::string error;
+  uint32_t count = 1;  ///< refused samples of that batch
+};
+
 /// What the player reads of an isolated instance besides the ABI calls.
 class WorkerLink {
  public:
@@ -65,6 +75,8 @@ class WorkerLink {
   /// pinned estimator thread): the estimator keeps running on that core.
   virtual void adopt_affinity() const = 0;
   virtual int pid() const = 0;
+  /// The refusals reported since the last take.
+  virtual std::vector<ImuRefusal> take_imu_refusals() const = 0;
 };
 
 /// Starts a worker and creates the estimator in it (not started). Throws

@@ -9,8 +9,7 @@ set(CRVIOS_HOST_DEFINITIONS
   CRVIOS_VERSION="${PROJECT_VERSION}"
   CRVIOS_PLUGIN_BUILD_DIR="${CRVIOS_PLUGIN_OUTPUT_DIR}"
   CRVIOS_PLUGIN_INSTALL_DIR="${CMAKE_INSTALL_PREFIX}/${CRVIOS_PLUGIN_INSTALL_DIR}"
-  CRVIOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  CRVIOS_WORKER_INSTALL_PATH="${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/crvios-estimator-worker")
+  CRVIOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 file(GLOB module_dirs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/src CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*)
 set(CRVIOS_HOST_MODULES "")
@@ -39,6 +38,10 @@ foreach(module ${CRVIOS_HOST_MODULES})
     target_link_libraries(crvios_host_${module} PUBLIC crvios_host_${dep})
   endforeach()
 endforeach()
+
+# Where an install puts the worker of estimator isolation (run/isolated_estimator.cpp).
+set_source_files_properties(src/run/isolated_estimator.cpp PROPERTIES COMPILE_DEFINITIONS
+  CRVIOS_WORKER_INSTALL_PATH="${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/crvios-estimator-worker")
 
 add_library(crvios_host INTERFACE)
 foreach(module ${CRVIOS_HOST_MODULES})

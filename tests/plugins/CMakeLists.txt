@@ -6,7 +6,8 @@
 #    regular plugin, so the conformance suite runs on it.
 #  - crvios_broken, crvios_broken_policy, crvios_abi2_only, crvios_diverging:
 #    faulty fixtures (an estimator, a policy, an ABI-2-only library, an
-#    estimator whose state diverges on a chosen frame) for the conformance
+#    estimator whose state diverges on a chosen frame, and in the same library
+#    crash_on_frame / hang_on_frame for estimator isolation) for the conformance
 #    suite, the loader tests and the host's divergence detection, built OUTSIDE the plugin directory (and
 #    never installed) so that no search path finds them by accident.
 crvios_add_plugin(c_examples SOURCES

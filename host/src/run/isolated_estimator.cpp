@@ -350,15 +350,23 @@ class WorkerProxy final : public WorkerLink {
   // ------------------------------------------------------------ the vtable
   static WorkerProxy* self(const crvios_estimator* e) { return static_cast<WorkerProxy*>(e->plugin_data); }
 
-  static void destroy(const crvios_estimator* e) { delete self(e); }
-  static uint32_t param_count(const crvios_estimator* e) {
-    const int32_t rc = self(e)->call(Op::ParamCount, Writer());
+  /// param_count, stage_count: the count is the status; 0 on an error.
+  uint32_t count(Op op) {
+    const int32_t rc = call(op, Writer());
     return rc < 0 ? 0u : static_cast<uint32_t>(rc);
   }
-  static int32_t param_info(const crvios_estimator* e, uint32_t index, crvios_param_info* out) {
+  /// param_info, stage_info: the descriptor at `index`.
+  template <class Info>
+  int32_t info(Op op, uint32_t index, Info* out) {
     Writer w;
     w.put(index);
-    return self(e)->fill(Op::ParamInfo, w, out);
+    return fill(op, w, out);
+  }
+
+  static void destroy(const crvios_estimator* e) { delete self(e); }
+  static uint32_t param_count(const crvios_estimator* e) { return self(e)->count(Op::ParamCount); }
+  static int32_t param_info(const crvios_estimator* e, uint32_t index, crvios_param_info* out) {
+    return self(e)->info(Op::ParamInfo, index, out);
   }
   static int32_t param_get(const crvios_estimator* e, const char* id, double* value) {
     if (id == nullptr || value == nullptr) return CRVIOS_ERR_INVALID_ARGUMENT;
@@ -442,14 +450,9 @@ class WorkerProxy final : public WorkerLink {
     if (p->has_stage_times_ < 0) p->has_stage_times_ = p->call(Op::HasStageTimes, Writer()) == 1 ? 1 : 0;
     return p->has_stage_times_ == 1 ? &p->stage_ext_ : nullptr;
   }
-  static uint32_t stage_count(const crvios_estimator* e) {
-    const int32_t rc = self(e)->call(Op::StageCount, Writer());
-    return rc < 0 ? 0u : static_cast<uint32_t>(rc);
-  }
+  static uint32_t stage_count(const crvios_estimator* e) { return self(e)->count(Op::StageCount); }
   static int32_t stage_info(const crvios_estimator* e, uint32_t index, crvios_stage_info* out) {
-    Writer w;
-    w.put(index);
-    return self(e)->fill(Op::StageInfo, w, out);
+    return self(e)->info(Op::StageInfo, index, out);
   }
   static int32_t stage_last_frame(const crvios_estimator* e, int64_t* t_ns, int64_t* stage_ns, uint32_t capacity) {
     if (t_ns == nullptr || (stage_ns == nullptr && capacity > 0)) return CRVIOS_ERR_INVALID_ARGUMENT;

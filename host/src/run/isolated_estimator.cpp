@@ -406,23 +406,24 @@ class WorkerProxy final : public WorkerLink {
     return p->failure_ ? CRVIOS_ERR_INTERNAL : CRVIOS_OK;
   }
   static int32_t add_frame(const crvios_estimator* e, const crvios_frame* frame) { return self(e)->frame(frame); }
-  static int32_t get_state(const crvios_estimator* e, crvios_state* out) {
-    WorkerProxy* p = self(e);
-    if (p->after_valid_ && out != nullptr && out->struct_size == sizeof *out) {
-      *out = p->after_.state;
-      return p->after_.state_rc;
+  /// get_state, get_frame_stats: from the last add_frame's reply when no
+  /// call came since, else asked.
+  template <class Struct>
+  int32_t after_or_ask(Op op, Struct* out, const Struct& after, int32_t after_rc) {
+    if (after_valid_ && out != nullptr && out->struct_size == sizeof *out) {
+      *out = after;
+      return after_rc;
     }
     Writer w;
-    return p->fill(Op::GetState, w, out);
+    return fill(op, w, out);
+  }
+  static int32_t get_state(const crvios_estimator* e, crvios_state* out) {
+    WorkerProxy* p = self(e);
+    return p->after_or_ask(Op::GetState, out, p->after_.state, p->after_.state_rc);
   }
   static int32_t get_frame_stats(const crvios_estimator* e, crvios_frame_stats* out) {
     WorkerProxy* p = self(e);
-    if (p->after_valid_ && out != nullptr && out->struct_size == sizeof *out) {
-      *out = p->after_.stats;
-      return p->after_.stats_rc;
-    }
-    Writer w;
-    return p->fill(Op::GetFrameStats, w, out);
+    return p->after_or_ask(Op::GetFrameStats, out, p->after_.stats, p->after_.stats_rc);
   }
   static uint32_t last_error(const crvios_estimator* e, char* buffer, uint32_t size) {
     WorkerProxy* p = self(e);

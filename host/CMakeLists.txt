@@ -39,6 +39,10 @@ foreach(module ${CRVIOS_HOST_MODULES})
   endforeach()
 endforeach()
 
+# Where an install puts the worker of estimator isolation (run/isolated_estimator.cpp).
+set_source_files_properties(src/run/isolated_estimator.cpp PROPERTIES COMPILE_DEFINITIONS
+  CRVIOS_WORKER_INSTALL_PATH="${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/crvios-estimator-worker")
+
 add_library(crvios_host INTERFACE)
 foreach(module ${CRVIOS_HOST_MODULES})
   target_link_libraries(crvios_host INTERFACE crvios_host_${module})
@@ -52,6 +56,15 @@ target_link_libraries(crvios PRIVATE crvios_host CLI11::CLI11)
 # stage timings; goes away once bench reads them through the ABI.
 target_link_libraries(crvios PRIVATE crvios::estimator_common)
 crvios_warnings(crvios)
+
+# The child process of estimator isolation "process" (run/isolated_estimator.hpp);
+# the host finds it next to its own executable.
+add_executable(crvios-estimator-worker worker/estimator_worker.cpp src/run/worker_channel.cpp)
+target_include_directories(crvios-estimator-worker PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(crvios-estimator-worker PRIVATE crvios_host_plugin_host)
+crvios_warnings(crvios-estimator-worker)
+add_dependencies(crvios crvios-estimator-worker)
+install(TARGETS crvios-estimator-worker RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS crvios RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # `crvios plot` runs these from <prefix>/share/crvios/scripts in an install.
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot_run.py ${PROJECT_SOURCE_DIR}/scripts/plot_trajectory.py

@@ -1,0 +1,91 @@
+// The okvis estimator after OKVIS (Leutenegger, Lynen, Bosse, Siegwart,
+// Furgale, "Keyframe-based visual-inertial odometry using nonlinear
+// optimization", IJRR 2015): a stereo front-end of Harris corners and BRISK
+// descriptors matched to the landmarks of the window, and a Ceres window of
+// `keyframe_window` keyframes and the `imu_window` most recent frames over
+// poses, speed-and-bias states and 3D landmarks, partially marginalized.
+//
+// Frames: w gravity-aligned world (z up, yaw of the first state 0), i the
+// IMU (body), c0 and c1 the cameras; T_i_c maps camera points to the IMU.
+#pragma once
+
+#include <crvios/common/imu/nav_state.hpp>
+#include <crvios/common/imu/propagation.hpp>
+#include <crvios/common/imu/static_init.hpp>
+#include <crvios/core/camera/camera_model.hpp>
+#include <crvios/okvis/keypoints.hpp>
+#include <crvios/optimization/imu_preintegration.hpp>
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+namespace crvios::okvis {
+
+struct EstimatorOptions {
+  DetectorOptions detector;
+  StereoMatchOptions stereo;
+  ProjectionMatchOptions projection;
+  int keyframe_window = 5;   ///< backend.keyframe_window
+  int imu_window = 3;        ///< backend.imu_window
+  int max_iterations = 10;   ///< backend.max_iterations
+  double max_solver_time_s = 0.03;
+  /// Reprojection noise std at kReferenceSize; a keypoint of size s has
+  /// sigma_px * s / kReferenceSize (OKVIS weights by keypoint scale).
+  double sigma_px = 1.0;
+  double cauchy_scale = 1.0;       ///< robust loss, in sigmas
+  double outlier_sigmas = 4.0;     ///< an observation this far after the solve is dropped
+  double ransac_px = 2.0;          ///< 3D-2D RANSAC inlier threshold
+  /// New keyframe when the matched keypoints' hull covers less than this
+  /// share of all keypoints' hull, or fewer than match_ratio of them match.
+  double keyframe_area_ratio = 0.5;
+  double keyframe_match_ratio = 0.3;
+  optimization::ImuNoise imu_noise;
+  double gravity = 9.81;
+  common::StaticInitOptions init;
+  /// Failure: fewer matched landmarks than this in min_tracked_frames
+  /// frames in a row, a non-finite state, implausible biases.
+  int min_tracked = 8;
+  int min_tracked_frames = 3;
+};
+
+struct FrameReport {
+  int detected = 0;        ///< cam0 + cam1 keypoints
+  int matched = 0;         ///< cam0 keypoints matched to landmarks (after RANSAC)
+  int stereo_matched = 0;  ///< new stereo pairs triangulated
+  int landmarks_used = 0;  ///< landmarks in the optimization
+  int window_states = 0;   ///< frames in the window
+  int iterations = 0;
+  bool keyframe = false;
+  bool initialized_now = false;
+  bool reset = false;
+  std::string reset_reason;
+  int64_t detection_ns = 0, matching_ns = 0, ransac_ns = 0, solve_ns = 0, marginalization_ns = 0;
+};
+
+class Estimator {
+ public:
+  /// Throws std::invalid_argument on bad options (window sizes < 1 or a
+  /// keyframe window smaller than 1, zero budgets).
+  Estimator(const EstimatorOptions& options, const core::CameraModel& cam0, const core::CameraModel& cam1,
+            const Eigen::Isometry3d& T_i_c0, const Eigen::Isometry3d& T_i_c1);
+  ~Estimator();
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  void add_imu(const common::ImuMeasurement& m);
+  /// One stereo frame (CV_8UC1 images, cam0 and cam1 at t_ns).
+  FrameReport process_frame(int64_t t_ns, const cv::Mat& cam0, const cv::Mat& cam1);
+
+  bool initialized() const;
+  /// The newest frame's state (meaningful once initialized()).
+  common::NavState newest_state() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace crvios::okvis

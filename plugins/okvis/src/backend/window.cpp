@@ -1,0 +1,114 @@
+#include "window.hpp"
+
+#include <algorithm>
+
+namespace crvios::okvis::backend {
+
+common::NavState Frame::nav_state() const {
+  common::NavState s;
+  s.t_ns = t_ns;
+  s.p_w_i = optimization::pose_position(pose.data());
+  s.q_w_i = optimization::pose_rotation(pose.data()).normalized();
+  s.v_w_i = Eigen::Map<const Eigen::Vector3d>(speed_bias.data());
+  s.b_g = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 3);
+  s.b_a = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 6);
+  return s;
+}
+
+void Frame::set_nav_state(const common::NavState& s) {
+  t_ns = s.t_ns;
+  optimization::set_pose(pose.data(), s.p_w_i, s.q_w_i);
+  Eigen::Map<Eigen::Vector3d>(speed_bias.data()) = s.v_w_i;
+  Eigen::Map<Eigen::Vector3d>(speed_bias.data() + 3) = s.b_g;
+  Eigen::Map<Eigen::Vector3d>(speed_bias.data() + 6) = s.b_a;
+}
+
+optimization::ImuBias Frame::bias() const {
+  optimization::ImuBias b;
+  b.gyro = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 3);
+  b.accel = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 6);
+  return b;
+}
+
+Eigen::Isometry3d Frame::T_w_i() const {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = optimization::pose_rotation(pose.data()).normalized().toRotationMatrix();
+  T.translation() = optimization::pose_position(pose.data());
+  return T;
+}
+
+bool Landmark::observed_by(const Frame* f) const {
+  return std::any_of(observations.begin(), observations.end(), [&](const Observation& o) { return o.frame == f; });
+}
+
+bool Prior::touches(const double* block) const {
+  return cost && std::find(blocks.begin(), blocks.end(), block) != blocks.end();
+}
+
+int Window::keyframe_count() const {
+  return static_cast<int>(std::count_if(frames.begin(), frames.end(), [](const auto& f) { return f->keyframe; }));
+}
+
+int Window::imu_frame_count() const {
+  return static_cast<int>(
+      std::count_if(frames.begin(), frames.end(), [](const auto& f) { return f->has_speed_bias; }));
+}
+
+void Window::clear() {
+  priors.clear();
+  landmarks.clear();
+  frames.clear();
+}
+
+void Window::drop_observation(Landmark& lm, size_t index) {
+  const Observation& o = lm.observations[index];
+  o.frame->images[static_cast<size_t>(o.cam)].landmark[static_cast<size_t>(o.keypoint)] = 0;
+  lm.observations.erase(lm.observations.begin() + static_cast<std::ptrdiff_t>(index));
+}
+
+void Window::drop_observations(const Frame* f) {
+  for (auto& [id, lm] : landmarks) {
+    for (size_t k = lm->observations.size(); k-- > 0;)
+      if (lm->observations[k].frame == f) drop_observation(*lm, k);
+  }
+  erase_empty_landmarks();
+}
+
+void Window::add_observation(Landmark& lm, Frame& f, int cam, int keypoint, double sigma_px_at_reference) {
+  ImageFeatures& img = f.images[static_cast<size_t>(cam)];
+  const Keypoint& kp = img.keypoints[static_cast<size_t>(keypoint)];
+  img.landmark[static_cast<size_t>(keypoint)] = lm.id;
+  lm.observations.push_back({&f, cam, keypoint, kp.uv, sigma_px_at_reference * kp.size / kReferenceSize});
+  lm.last_descriptor = img.descriptors.row(keypoint).clone();
+  if (lm.first_descriptor.empty()) lm.first_descriptor = lm.last_descriptor;
+}
+
+void Window::erase_empty_landmarks() {
+  for (auto it = landmarks.begin(); it != landmarks.end();)
+    it = it->second->observations.empty() ? landmarks.erase(it) : std::next(it);
+}
+
+Prior initial_prior(Frame& f, double sigma_tilt, double sigma_v, double sigma_bg, double sigma_ba) {
+  using Block = optimization::MarginalizationPrior::Block;
+  std::vector<Block> blocks;
+  blocks.push_back({f.pose.data(), 7, 6, true, std::vector<double>(f.pose.begin(), f.pose.end())});
+  blocks.push_back({f.speed_bias.data(), 9, 9, false, std::vector<double>(f.speed_bias.begin(), f.speed_bias.end())});
+  // Position and yaw are the gauge: held to well below anything the window
+  // resolves. Tilt is from gravity. The rotation tangent is in the body
+  // frame, the uncertainty in w: J = diag(1/sigma_w) R_w_i.
+  constexpr double kGaugeSigma = 1e-4;
+  Eigen::MatrixXd J0 = Eigen::MatrixXd::Zero(15, 15);
+  J0.block<3, 3>(0, 0) = Eigen::Matrix3d::Identity() / kGaugeSigma;
+  const Eigen::Vector3d inv_rot(1.0 / sigma_tilt, 1.0 / sigma_tilt, 1.0 / kGaugeSigma);
+  J0.block<3, 3>(3, 3) = inv_rot.asDiagonal() * f.T_w_i().linear();
+  J0.block<3, 3>(6, 6) = Eigen::Matrix3d::Identity() / sigma_v;
+  J0.block<3, 3>(9, 9) = Eigen::Matrix3d::Identity() / sigma_bg;
+  J0.block<3, 3>(12, 12) = Eigen::Matrix3d::Identity() / sigma_ba;
+  Prior p;
+  p.cost = std::make_unique<optimization::MarginalizationPrior>(std::move(blocks), std::move(J0),
+                                                                Eigen::VectorXd::Zero(15));
+  p.blocks = p.cost->parameter_blocks();
+  return p;
+}
+
+}  // namespace crvios::okvis::backend

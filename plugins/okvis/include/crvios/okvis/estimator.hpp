@@ -31,7 +31,7 @@ struct EstimatorOptions {
   int keyframe_window = 5;   ///< backend.keyframe_window
   int imu_window = 3;        ///< backend.imu_window
   int max_iterations = 10;   ///< backend.max_iterations
-  double max_solver_time_s = 0.03;
+  double max_solver_time_s = 0.1;
   /// Reprojection noise std at kReferenceSize; a keypoint of size s has
   /// sigma_px * s / kReferenceSize (OKVIS weights by keypoint scale).
   double sigma_px = 1.0;

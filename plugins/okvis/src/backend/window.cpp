@@ -1,41 +1,23 @@
 #include "window.hpp"
 
+#include <crvios/optimization/state_blocks.hpp>
+
 #include <algorithm>
 
 namespace crvios::okvis::backend {
 
 common::NavState Frame::nav_state() const {
-  common::NavState s;
-  s.t_ns = t_ns;
-  s.p_w_i = optimization::pose_position(pose.data());
-  s.q_w_i = optimization::pose_rotation(pose.data()).normalized();
-  s.v_w_i = Eigen::Map<const Eigen::Vector3d>(speed_bias.data());
-  s.b_g = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 3);
-  s.b_a = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 6);
-  return s;
+  return optimization::nav_state_from_blocks(t_ns, pose.data(), speed_bias.data());
 }
 
 void Frame::set_nav_state(const common::NavState& s) {
   t_ns = s.t_ns;
-  optimization::set_pose(pose.data(), s.p_w_i, s.q_w_i);
-  Eigen::Map<Eigen::Vector3d>(speed_bias.data()) = s.v_w_i;
-  Eigen::Map<Eigen::Vector3d>(speed_bias.data() + 3) = s.b_g;
-  Eigen::Map<Eigen::Vector3d>(speed_bias.data() + 6) = s.b_a;
+  optimization::nav_state_to_blocks(s, pose.data(), speed_bias.data());
 }
 
-optimization::ImuBias Frame::bias() const {
-  optimization::ImuBias b;
-  b.gyro = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 3);
-  b.accel = Eigen::Map<const Eigen::Vector3d>(speed_bias.data() + 6);
-  return b;
-}
+optimization::ImuBias Frame::bias() const { return optimization::bias_from_speed_bias(speed_bias.data()); }
 
-Eigen::Isometry3d Frame::T_w_i() const {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = optimization::pose_rotation(pose.data()).normalized().toRotationMatrix();
-  T.translation() = optimization::pose_position(pose.data());
-  return T;
-}
+Eigen::Isometry3d Frame::T_w_i() const { return optimization::pose_to_isometry(pose.data()); }
 
 bool Landmark::observed_by(const Frame* f) const {
   return std::any_of(observations.begin(), observations.end(), [&](const Observation& o) { return o.frame == f; });

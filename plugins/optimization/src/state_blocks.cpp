@@ -17,9 +17,9 @@ common::NavState nav_state_from_blocks(int64_t t_ns, const double* pose, const d
 
 void nav_state_to_blocks(const common::NavState& s, double* pose, double* speed_bias) {
   set_pose(pose, s.p_w_i, s.q_w_i);
-  Eigen::Map<Eigen::Vector3d>(speed_bias) = s.v_w_i;
-  Eigen::Map<Eigen::Vector3d>(speed_bias + 3) = s.b_g;
-  Eigen::Map<Eigen::Vector3d>(speed_bias + 6) = s.b_a;
+  Eigen::Map<Eigen::Vector3d>{speed_bias} = s.v_w_i;
+  Eigen::Map<Eigen::Vector3d>{speed_bias + 3} = s.b_g;
+  Eigen::Map<Eigen::Vector3d>{speed_bias + 6} = s.b_a;
 }
 
 ImuBias bias_from_speed_bias(const double* speed_bias) {

@@ -11,7 +11,7 @@ set(CRVIOS_TEST_COSTS
   conformance.vins 21 conformance.msckf 18 unit.plot 16 unit.kalibr 14
   conformance.glue_example 13 conformance.c_examples 11 conformance.broken_fixtures 10
   unit.realism 9 conformance.external_plugin 8 unit.estimator_common 5
-  sweep.parallel_resume 60 sweep.slurm 50 ros.bag 28
+  sweep.parallel_resume 60 sweep.slurm 50 unit.okvis 33 ros.bag 28 conformance.okvis 20
   CACHE INTERNAL "test name, cost pairs")
 function(crvios_test_cost test_name)
   list(FIND CRVIOS_TEST_COSTS ${test_name} at)

@@ -12,7 +12,7 @@
 #                   Folders named NAME-sN (the same trajectory, seed N) are
 #                   repeated runs of NAME: the table shows their medians.
 #   CRVIOS=path/to/crvios overrides the executable (default build/bin/crvios);
-#   ESTIMATOR=vins runs the vins profiles instead of msckf's.
+#   ESTIMATOR=vins or ESTIMATOR=okvis runs that estimator's profiles instead of msckf's.
 #   SKIP_STRESS=1 leaves the stress runs out; SKIP_DONE=1 keeps runs whose
 #   summary.json says complete.
 #

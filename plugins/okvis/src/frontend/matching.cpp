@@ -74,8 +74,12 @@ int match_by_projection(const std::vector<ProjectedLandmark>& landmarks, const P
   // Keypoints bucketed in square cells of the search radius: a prediction's
   // candidates are in its cell and the eight around it.
   const double cell = std::max(1.0, options.radius_px);
-  auto key = [](int cx, int cy) { return (static_cast<int64_t>(cx) << 32) ^ static_cast<uint32_t>(cy); };
-  std::unordered_map<int64_t, std::vector<int>> buckets;
+  // Cells left of or above the image have negative indices: the key packs
+  // their two's-complement bits (shifting a negative value is undefined).
+  auto key = [](int cx, int cy) {
+    return (static_cast<uint64_t>(static_cast<uint32_t>(cx)) << 32) | static_cast<uint32_t>(cy);
+  };
+  std::unordered_map<uint64_t, std::vector<int>> buckets;
   for (size_t k = 0; k < f.keypoints.size(); ++k) {
     if (f.landmark[k] != 0) continue;
     const Eigen::Vector2d& uv = f.keypoints[k].uv;

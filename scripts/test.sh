@@ -8,16 +8,19 @@
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jobs=$(nproc)
+# Each stage prints the seconds since the start, so a CI log shows where the time goes.
+start=$SECONDS
+stage() { echo "== [$((SECONDS - start)) s] $*"; }
 
 # Line tables only (-g1): backtraces and sanitizer reports keep file:line, the
 # build is a quarter to a third faster than with full DWARF.
-echo "== build (RelWithDebInfo, -Werror, -g1)"
+stage "build (RelWithDebInfo, -Werror, -g1)"
 CRVIOS_BUILD_DIR="$root/build" "$root/scripts/setup.sh" -DCRVIOS_WERROR=ON -DCRVIOS_DEBUG_INFO=lines
-echo "== tests"
+stage "tests"
 ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 
 if [ "${CRVIOS_SKIP_SANITIZE:-0}" != 1 ]; then
-  echo "== build (address + undefined sanitizers)"
+  stage "build (address + undefined sanitizers)"
   CRVIOS_BUILD_DIR="$root/build-asan" "$root/scripts/setup.sh" -DCRVIOS_WERROR=ON -DCRVIOS_SANITIZE=ON \
     -DCRVIOS_DEBUG_INFO=lines
   # LeakSanitizer needs ptrace, which some containers forbid: then it says so
@@ -32,7 +35,8 @@ if [ "${CRVIOS_SKIP_SANITIZE:-0}" != 1 ]; then
       exit 1
     fi
   }
-  echo "== unit tests, conformance suite and fuzz corpus replay under sanitizers (leak checking: $([ $leaks = 1 ] && echo on || echo off))"
+  stage "unit tests, conformance suite and fuzz corpus replay under sanitizers (leak checking: $([ $leaks = 1 ] && echo on || echo off))"
   ASAN_OPTIONS=detect_leaks=$leaks UBSAN_OPTIONS=print_stacktrace=1 \
     ctest --test-dir "$root/build-asan" --output-on-failure -j "$jobs" -L 'unit|conformance|fuzz'
 fi
+stage "done"

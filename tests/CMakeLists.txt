@@ -54,6 +54,11 @@ foreach(module ${unit_dirs})
   endif()
 endforeach()
 
+# Shared by tests/plugins (where the faulty fixtures are built) and the
+# e2e/conformance tests that load them; set here because the subfolders are
+# configured in name order and e2e comes before plugins.
+set(CRVIOS_BROKEN_PLUGIN_DIR ${CMAKE_BINARY_DIR}/tests/broken_plugins)
+
 file(GLOB children RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
 foreach(child ${children})
   get_filename_component(dir ${child} DIRECTORY)

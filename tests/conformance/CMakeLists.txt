@@ -37,7 +37,7 @@ function(crvios_add_conformance_tests)
 endfunction()
 cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL crvios_add_conformance_tests)
 
-set(broken_dir ${CMAKE_BINARY_DIR}/tests/broken_plugins)
+set(broken_dir ${CRVIOS_BROKEN_PLUGIN_DIR})
 add_test(NAME conformance.broken_fixtures
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_broken.py $<TARGET_FILE:crvios>
           ${broken_dir}/crvios_broken.so ${broken_dir}/crvios_abi2_only.so

@@ -18,7 +18,6 @@ target_compile_options(c_examples PRIVATE -pedantic)
 
 crvios_add_plugin(glue_example SOURCES glue_example/mono_example.cpp LINK crvios::estimator_common)
 
-set(CRVIOS_BROKEN_PLUGIN_DIR ${CMAKE_BINARY_DIR}/tests/broken_plugins CACHE INTERNAL "faulty test plugins")
 function(crvios_add_broken_fixture target)
   add_library(${target} MODULE ${ARGN})
   target_link_libraries(${target} PRIVATE crvios::plugin_api m)

@@ -16,7 +16,14 @@ function(crvios_add_plugin target)
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON
     LIBRARY_OUTPUT_DIRECTORY ${CRVIOS_PLUGIN_OUTPUT_DIR})
-  target_link_options(${target} PRIVATE -Wl,--no-undefined -Wl,--version-script=${CRVIOS_PLUGIN_EXPORTS_MAP})
+  target_link_options(${target} PRIVATE -Wl,--version-script=${CRVIOS_PLUGIN_EXPORTS_MAP})
+  # A plugin resolves everything it uses at link time, so a missing library
+  # fails the build, not the dlopen. Not with clang's sanitizers: their
+  # runtime is linked into executables only, and a plugin's references to it
+  # resolve against the host that loads it.
+  if(NOT ((CRVIOS_SANITIZE OR CRVIOS_SANITIZE_THREAD) AND CMAKE_CXX_COMPILER_ID MATCHES "Clang"))
+    target_link_options(${target} PRIVATE -Wl,--no-undefined)
+  endif()
   set_target_properties(${target} PROPERTIES LINK_DEPENDS ${CRVIOS_PLUGIN_EXPORTS_MAP})
   crvios_warnings(${target})
   install(TARGETS ${target} LIBRARY DESTINATION ${CRVIOS_PLUGIN_INSTALL_DIR})

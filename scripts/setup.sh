@@ -13,6 +13,10 @@ packages=(build-essential cmake ninja-build pkg-config
   libcli11-dev libyaml-cpp-dev ccache python3 python3-numpy python3-matplotlib python3-jsonschema stress-ng
   parallel)  # GNU parallel: scripts/crvios_sweep.py and its test (Slurm: scripts/sweep/README.md)
 
+# scripts/test.sh adds the sanitizer build's compiler.
+read -r -a extra_packages <<< "${CRVIOS_EXTRA_PACKAGES:-}"
+packages+=("${extra_packages[@]}")
+
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

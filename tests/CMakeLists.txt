@@ -28,12 +28,20 @@ target_link_libraries(crvios_doctest_main PUBLIC doctest::doctest)
 # Where tests find the shared EuRoC material; tests skip visibly without it.
 set(CRVIOS_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "shared/data folder")
 
+# Test folders whose files each define the same helper names (frame periods,
+# JSON readers) in anonymous namespaces: compiled file by file when the rest
+# is a unity build (scripts/test.sh).
+set(CRVIOS_TESTS_WITHOUT_UNITY_BUILD policies reliability)
+
 file(GLOB unit_dirs RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/unit CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*)
 foreach(module ${unit_dirs})
   if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/unit/${module})
     file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${module}/*.cpp)
     if(sources)
       add_executable(test_${module} ${sources})
+      if(module IN_LIST CRVIOS_TESTS_WITHOUT_UNITY_BUILD)
+        set_target_properties(test_${module} PROPERTIES UNITY_BUILD OFF)
+      endif()
       # A test folder named after a host module links only that module.
       if(module IN_LIST CRVIOS_HOST_MODULES)
         target_link_libraries(test_${module} PRIVATE crvios_doctest_main crvios_host_${module})

@@ -13,7 +13,9 @@
 crvios_add_plugin(c_examples SOURCES
   c_examples/library.c c_examples/imu_dead_reckoning.c c_examples/fixed_decimation.c c_examples/c_params.c
   LINK m)
-set_target_properties(c_examples PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+# Never a unity build: each example is a stand-alone C file a plugin author
+# copies, with its own file-scope names and feature-test macros.
+set_target_properties(c_examples PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF UNITY_BUILD OFF)
 target_compile_options(c_examples PRIVATE -pedantic)
 
 crvios_add_plugin(glue_example SOURCES glue_example/mono_example.cpp LINK crvios::estimator_common)

@@ -2,6 +2,7 @@
 #include "crvios/host/eval/ate.hpp"
 
 #include "crvios/host/error.hpp"
+#include "angles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +10,7 @@
 namespace crvios::eval {
 namespace {
 
-double rad2deg(double r) { return r * 180.0 / M_PI; }
+using detail::rad2deg;
 
 // Rotation angle of q, robust near 0 and pi.
 double angle_of(const Eigen::Quaterniond& q) { return 2.0 * std::atan2(q.vec().norm(), std::abs(q.w())); }

@@ -2,6 +2,7 @@
 #include "crvios/host/eval/relative_error.hpp"
 
 #include "crvios/host/error.hpp"
+#include "angles.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +10,7 @@
 namespace crvios::eval {
 namespace {
 
-double rad2deg(double r) { return r * 180.0 / M_PI; }
+using detail::rad2deg;
 
 // Cumulative travelled distance, summed in order like numpy's cumsum.
 std::vector<double> distances_from_start(const Trajectory& traj) {

@@ -14,7 +14,8 @@ TEST_CASE("so3: exp and log are inverse, including tiny angles and near pi") {
   std::normal_distribution<double> N(0.0, 1.0);
   for (double scale : {1e-12, 1e-9, 1e-6, 1e-3, 0.5, 2.0, 3.1}) {
     for (int k = 0; k < 20; ++k) {
-      Eigen::Vector3d axis(N(rng), N(rng), N(rng));
+      const double z = N(rng), y = N(rng), x = N(rng);  // one order under every compiler
+      Eigen::Vector3d axis(x, y, z);
       const Eigen::Vector3d phi = axis.normalized() * scale;
       const Eigen::Vector3d back = log_so3(exp_so3(phi));
       CHECK((back - phi).norm() <= 1e-10 * std::max(1.0, scale));

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <crvios/test_support/draws.hpp>
 
 using namespace crvios::common;
 using namespace crvios::core;
@@ -59,8 +60,8 @@ TEST_CASE("imu: static initializer finds gravity and gyro bias, refuses motion")
   for (int k = 0; k < 300; ++k) {
     ImuMeasurement m;
     m.t_ns = k * 5'000'000LL;
-    m.gyro = bg + 2.4e-3 * Eigen::Vector3d(N(rng), N(rng), N(rng));
-    m.accel = R_w_i.transpose() * Eigen::Vector3d(0, 0, 9.81) + 2.8e-2 * Eigen::Vector3d(N(rng), N(rng), N(rng));
+    m.gyro = bg + 2.4e-3 * crvios::test_support::draw3(N, rng);
+    m.accel = R_w_i.transpose() * Eigen::Vector3d(0, 0, 9.81) + 2.8e-2 * crvios::test_support::draw3(N, rng);
     init.add(m);
   }
   const auto r = init.try_initialize();

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <crvios/test_support/draws.hpp>
 
 using namespace crvios::common;
 using namespace crvios::core;
@@ -28,7 +29,7 @@ std::vector<BearingObservation> observe(const Eigen::Vector3d& p_w, double noise
       o.R_c_a = R_w_c.transpose();  // anchor frame == world here
       o.t_c_a = -R_w_c.transpose() * centre;
       const Eigen::Vector3d p_c = o.R_c_a * p_w + o.t_c_a;
-      o.xy = p_c.head<2>() / p_c.z() + noise * Eigen::Vector2d(N(rng), N(rng));
+      o.xy = p_c.head<2>() / p_c.z() + noise * crvios::test_support::draw2(N, rng);
       obs.push_back(o);
     }
   }

@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <random>
+#include <crvios/test_support/draws.hpp>
 
 using namespace crvios::common;
 
@@ -25,13 +26,14 @@ Scene make_scene(const Eigen::Matrix3d& R_prev_cur, const Eigen::Vector3d& p_pre
   Scene s;
   while (static_cast<int>(s.n_prev.size()) < n) {
     const double z = uz(rng);
-    const Eigen::Vector3d P(ux(rng) * z, uy(rng) * z, z);
+    const double y = uy(rng), x = ux(rng);  // one order under every compiler
+    const Eigen::Vector3d P(x * z, y * z, z);
     const Eigen::Vector3d Pc = R_prev_cur.transpose() * (P - p_prev_cur);
     if (Pc.z() < 0.5) continue;
-    Eigen::Vector2d a = P.head<2>() / P.z() + Eigen::Vector2d(noise(rng), noise(rng));
-    Eigen::Vector2d b = Pc.head<2>() / Pc.z() + Eigen::Vector2d(noise(rng), noise(rng));
+    Eigen::Vector2d a = P.head<2>() / P.z() + crvios::test_support::draw2(noise, rng);
+    Eigen::Vector2d b = Pc.head<2>() / Pc.z() + crvios::test_support::draw2(noise, rng);
     const bool out = u01(rng) < outlier_ratio;
-    if (out) b += Eigen::Vector2d(off(rng), off(rng)) + Eigen::Vector2d(0.03, 0.03);  // >= ~15 px off
+    if (out) b += crvios::test_support::draw2(off, rng) + Eigen::Vector2d(0.03, 0.03);  // >= ~15 px off
     s.n_prev.push_back(a);
     s.n_cur.push_back(b);
     s.outlier.push_back(out);

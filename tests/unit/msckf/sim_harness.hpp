@@ -15,6 +15,7 @@
 #include <map>
 #include <random>
 #include <vector>
+#include <crvios/test_support/draws.hpp>
 
 namespace msckf_test {
 
@@ -51,7 +52,7 @@ class FeatureSim {
         n[c] = p_c.head<2>() / p_c.z();
         const double u = cam.fx * n[c].x() + cam.cx, v = cam.fy * n[c].y() + cam.cy;
         seen[c] = u > 5 && u < cam.width - 5 && v > 5 && v < cam.height - 5;
-        n[c] += noise_ * Eigen::Vector2d(N(rng_) / cam.fx, N(rng_) / cam.fy);
+        n[c] += noise_ * crvios::test_support::draw2(N, rng_).cwiseQuotient(Eigen::Vector2d(cam.fx, cam.fy));
       }
       if (!seen[0]) continue;
       visible.push_back(k);

@@ -13,6 +13,7 @@
 #include <numeric>
 
 #include "sim_harness.hpp"
+#include <crvios/test_support/draws.hpp>
 
 namespace {
 
@@ -79,7 +80,7 @@ RunResult run(const RunOptions& o) {
       const bool blackout = tf >= o.blackout_start && tf < o.blackout_end;
       if (!blackout) feats = sim.observe(truth.R_w_i, truth.p_w_i);
       for (auto& f : feats)
-        if (U(rng) < o.outlier_fraction) f.n0 += Eigen::Vector2d(U(rng) - 0.5, U(rng) - 0.5) * 0.2;
+        if (U(rng) < o.outlier_fraction) f.n0 += (crvios::test_support::draw2(U, rng) - Eigen::Vector2d(0.5, 0.5)) * 0.2;
       if (o.change_iterations_at > 0 && tf >= o.change_iterations_at) core.filter().set_max_iterations(2);
       const int64_t t0 = crvios::core::thread_cpu_ns();
       const auto rep = core.process_frame(next_frame, feats);

@@ -154,7 +154,8 @@ TEST_CASE("covariance of the 15-dim error matches a Monte Carlo estimate") {
 
   std::mt19937 rng(7);
   std::normal_distribution<double> n01(0.0, 1.0);
-  const auto gaussian = [&](double sigma) -> Eigen::Vector3d { return Eigen::Vector3d(n01(rng), n01(rng), n01(rng)) * sigma; };
+  const auto gaussian = [&](double sigma) -> Eigen::Vector3d { const double z = n01(rng), y = n01(rng), x = n01(rng);  // one order under every compiler
+    return Eigen::Vector3d(x, y, z) * sigma; };
   const int runs = 400;
   Eigen::Matrix<double, 15, 15> sample_cov = Eigen::Matrix<double, 15, 15>::Zero();
   double nees = 0.0;

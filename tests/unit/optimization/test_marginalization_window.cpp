@@ -76,7 +76,9 @@ struct Window {
       return Eigen::Vector3d(pose_rotation(T_b_c.data()).conjugate() * (p_b - pose_position(T_b_c.data())));
     };
     for (int j = 0; j < kPoints;) {
-      const Eigen::Vector3d p_c = depth(rng) * Eigen::Vector3d(u(rng), u(rng), 1.0);
+      // Drawn one per statement: argument evaluation order differs by compiler.
+      const double v = u(rng), uu = u(rng);
+      const Eigen::Vector3d p_c = depth(rng) * Eigen::Vector3d(uu, v, 1.0);
       const Eigen::Vector3d p_b = pose_rotation(T_b_c.data()) * p_c + pose_position(T_b_c.data());
       const Eigen::Vector3d p_w = pose_rotation(true_pose[1].data()) * p_b + pose_position(true_pose[1].data());
       bool visible = true;
@@ -87,8 +89,8 @@ struct Window {
       if (!visible) continue;
       point[j] = {p_w.x(), p_w.y(), p_w.z()};
       for (int k = 0; k < kFrames; ++k) {
-        const Eigen::Vector2d uv =
-            camera->project(camera_point(k, p_w)) + Eigen::Vector2d(pixel_noise(rng), pixel_noise(rng));
+        const double noise_y = pixel_noise(rng), noise_x = pixel_noise(rng);
+        const Eigen::Vector2d uv = camera->project(camera_point(k, p_w)) + Eigen::Vector2d(noise_x, noise_y);
         observations.push_back({k, j, std::make_unique<PointFactor>(camera, uv, 0.7)});
       }
       ++j;

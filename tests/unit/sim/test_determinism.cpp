@@ -49,9 +49,12 @@ TEST_CASE("two runs with the same seed write byte-identical sequences; another s
   const auto fa = files_of(a), fb = files_of(b);
   REQUIRE(fa.size() == fb.size());
   size_t pngs = 0;
-  for (const auto& [name, bytes] : fa) {
+  for (const auto& file : fa) {
+    // Not a structured binding: doctest's CHECK_MESSAGE captures it in a
+    // lambda, which C++17 allows only for variables.
+    const std::string& name = file.first;
     REQUIRE(fb.count(name) == 1);
-    CHECK_MESSAGE(bytes == fb.at(name), name);
+    CHECK_MESSAGE(file.second == fb.at(name), name);
     pngs += name.size() > 4 && name.substr(name.size() - 4) == ".png";
   }
   CHECK(pngs == 2 * 7);  // 0.3 s at 20 Hz = 7 frames, both cameras

@@ -13,6 +13,7 @@
 #include <ctime>
 #include <random>
 #include <stdexcept>
+#include <crvios/test_support/draws.hpp>
 
 using namespace crvios;
 using vins::InitFrame;
@@ -89,7 +90,7 @@ Window make_window(const WindowSpec& spec) {
       const Eigen::Vector3d p_c = T_c_i * (s.R_w_i.transpose() * (w.landmarks[j] - s.p_w_i));
       if (p_c.z() < 0.3) continue;
       vins::FeaturePoint f;
-      f.n = p_c.head<2>() / p_c.z() + spec.pixel_noise * Eigen::Vector2d(N(rng) / kFx, N(rng) / kFy);
+      f.n = p_c.head<2>() / p_c.z() + spec.pixel_noise * crvios::test_support::draw2(N, rng).cwiseQuotient(Eigen::Vector2d(kFx, kFy));
       f.uv = Eigen::Vector2d(kFx * f.n.x() + kCx, kFy * f.n.y() + kCy);
       if (f.uv.x() < 5 || f.uv.x() > kWidth - 5 || f.uv.y() < 5 || f.uv.y() > kHeight - 5) continue;
       frame.features[j + 1] = f;

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <crvios/test_support/draws.hpp>
 
 namespace {
 
@@ -69,7 +70,7 @@ RunResult run_window(double duration_s, double pixel_noise, uint32_t seed) {
       if (p_c.z() < 0.3) continue;
       Eigen::Vector2d uv = camera->project(p_c);
       if (!camera->in_image(uv, 5.0)) continue;
-      uv += pixel_noise * Eigen::Vector2d(noise(rng), noise(rng));
+      uv += pixel_noise * crvios::test_support::draw2(noise, rng);
       features[id] = {camera->pixel_to_normalized(uv), uv};
     }
     const crvios::vins::WindowReport report = window.process_frame(t_ns, features);

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <random>
 #include <vector>
+#include <crvios/test_support/draws.hpp>
 
 namespace crvios::test_support {
 
@@ -85,7 +86,7 @@ inline ImuStream make_imu(const Trajectory& traj, double duration, double rate, 
   ImuStream out;
   std::mt19937 rng(seed);
   std::normal_distribution<double> N(0.0, 1.0);
-  auto randn = [&] { return Eigen::Vector3d(N(rng), N(rng), N(rng)); };
+  auto randn = [&] { return draw3(N, rng); };
   const double dt = 1.0 / rate;
   const Eigen::Vector3d g(0, 0, -9.81);
   if (!noisy) {

@@ -7,6 +7,11 @@ function(crvios_warnings target)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     # Clang has no -Wshadow=local (its -Wshadow also flags members and globals).
     target_compile_options(${target} PRIVATE -Wshadow=local)
+    if(CMAKE_UNITY_BUILD)
+      # A unity build includes the .cpp files, so GCC takes them for headers
+      # and flags every class holding a type of the file's anonymous namespace.
+      target_compile_options(${target} PRIVATE -Wno-subobject-linkage)
+    endif()
     if(CRVIOS_SANITIZE OR CRVIOS_SANITIZE_THREAD)
       # GCC 12 reports false maybe-uninitialized warnings inside libstdc++
       # (std::regex, std::function) once the sanitizers change its inlining.

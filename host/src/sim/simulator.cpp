@@ -162,8 +162,16 @@ SimSetup prepare_simulation(const SimOptions& options) {
     n.vibration_onset_s = vibration_onset_for(s.motion.stationary_start_s);
   }
   Rng bias_rng(stream_id(options.seed, 0xB1A5u));
-  const Eigen::Vector3d random_bg(0.01 * bias_rng.gaussian(), 0.01 * bias_rng.gaussian(), 0.01 * bias_rng.gaussian());
-  const Eigen::Vector3d random_ba(0.05 * bias_rng.gaussian(), 0.05 * bias_rng.gaussian(), 0.05 * bias_rng.gaussian());
+  // One draw per statement: the order of a call's arguments is unspecified
+  // (GCC and clang differ), and a seed must give the same sequence under any
+  // compiler. Last component first, the order GCC used, so that sequences
+  // rendered before stay what they were.
+  const auto draw3 = [&bias_rng](double sigma) {
+    const double z = bias_rng.gaussian(), y = bias_rng.gaussian(), x = bias_rng.gaussian();
+    return Eigen::Vector3d(sigma * x, sigma * y, sigma * z);
+  };
+  const Eigen::Vector3d random_bg = draw3(0.01);
+  const Eigen::Vector3d random_ba = draw3(0.05);
   const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
   n.bias_gyro0 = options.bias_gyro ? *options.bias_gyro : options.noise_free ? zero : file_bg ? *file_bg : random_bg;
   n.bias_accel0 = options.bias_accel ? *options.bias_accel : options.noise_free ? zero : file_ba ? *file_ba : random_ba;

@@ -137,8 +137,11 @@ cv::Mat paint_room_texture(int width, int height, double texel_m, uint64_t seed)
     const auto discs = static_cast<long>(0.03 * area / (s * s));
     for (long k = 0; k < discs; ++k) {
       const double radius = 0.5 * s * rng.uniform(0.5, 1.5) / texel_m;
-      disc_coverage(img, rng.uniform(0, width), rng.uniform(0, height), radius,
-                    static_cast<float>(rng.uniform(0.05, 0.95)), true);
+      // One draw per statement, in the order GCC evaluated the arguments
+      // (last first): a seed gives the same texture under any compiler.
+      const auto albedo = static_cast<float>(rng.uniform(0.05, 0.95));
+      const double y = rng.uniform(0, height), x = rng.uniform(0, width);
+      disc_coverage(img, x, y, radius, albedo, true);
     }
   }
   // Checkerboard patches (calibration-target-like), one per ~2 m^2.
@@ -147,7 +150,8 @@ cv::Mat paint_room_texture(int width, int height, double texel_m, uint64_t seed)
     const double pw = rng.uniform(0.15, 0.6) / texel_m, ph = rng.uniform(0.15, 0.6) / texel_m;
     const double cell = rng.uniform(0.015, 0.06) / texel_m;
     const float a = static_cast<float>(rng.uniform(0.05, 0.35)), b = static_cast<float>(rng.uniform(0.65, 0.95));
-    fill_checker(img, rng.uniform(-pw, width), rng.uniform(-ph, height), pw, ph, cell, a, b);
+    const double y = rng.uniform(-ph, height), x = rng.uniform(-pw, width);  // as above
+    fill_checker(img, x, y, pw, ph, cell, a, b);
   }
   cv::Mat out;
   img.convertTo(out, CV_8U, 255.0);

@@ -70,8 +70,11 @@ cv::Mat paint_sparse_room_texture(int width, int height, double texel_m, uint64_
   const auto panels = static_cast<long>(std::floor(o.panels_per_m2 * area + rng.uniform()));
   for (long k = 0; k < panels; ++k) {
     const int w = static_cast<int>(rng.uniform(0.3, 1.6) / texel_m), h = static_cast<int>(rng.uniform(0.3, 1.6) / texel_m);
-    fill(img, cv::Rect(static_cast<int>(rng.uniform(-0.5 * w, width)), static_cast<int>(rng.uniform(-0.5 * h, height)), w, h),
-         static_cast<float>(rng.uniform(o.plain_albedo_min, o.plain_albedo_max)));
+    // One draw per statement, in the order GCC evaluated the arguments (last
+    // first): a seed gives the same texture under any compiler.
+    const auto albedo = static_cast<float>(rng.uniform(o.plain_albedo_min, o.plain_albedo_max));
+    const int y = static_cast<int>(rng.uniform(-0.5 * h, height)), x = static_cast<int>(rng.uniform(-0.5 * w, width));
+    fill(img, cv::Rect(x, y, w, h), albedo);
   }
 
   // Textured patches until their area reaches the fraction (overlaps make

@@ -27,6 +27,10 @@ extra=()
 
 stage "build (GCC, RelWithDebInfo, -Werror, -g1, unity)"
 CRVIOS_EXTRA_PACKAGES="${extra[*]}" CRVIOS_BUILD_DIR="$root/build" "$root/scripts/setup.sh" "${common[@]}"
+# The short sequences the estimator tests render: rendered once, by the
+# normal run, and copied from here by both runs (tests/support/src/sequences.cpp).
+export CRVIOS_TEST_SEQUENCE_CACHE="$root/build/test-sequences"
+rm -rf "$CRVIOS_TEST_SEQUENCE_CACHE"
 stage "tests"
 ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
 

@@ -12,6 +12,7 @@ using plugin_host::status_name;
 namespace {
 
 constexpr double kReplaySeconds = 3.0;
+static_assert(kReplaySeconds <= kLongestImageStreamSeconds, "frames the suite does not prerender");
 constexpr double kPrefixSeconds = 1.5;  // valid data before a bad input
 constexpr double kSuffixSeconds = 0.5;  // valid data after it
 

@@ -14,6 +14,7 @@ using plugin_host::status_name;
 namespace {
 
 constexpr double kStreamSeconds = 3.0;
+static_assert(kStreamSeconds <= kLongestImageStreamSeconds, "frames the suite does not prerender");
 
 class EstimatorSubject : public Subject {
  public:

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "common.hpp"
+#include "synthetic.hpp"
 #include "crvios/host/conformance/elf_symbols.hpp"
 #include "crvios/host/error.hpp"
 
@@ -146,6 +147,8 @@ LibraryReport run_library(const std::string& path_in, const std::vector<std::str
     report.results.push_back(run_check(id, lib_ref, true, options, [&] { return b(lib_ref, options); }));
   }
 
+  if (std::any_of(plugins.begin(), plugins.end(), [](const PluginRef& r) { return r.kind == CRVIOS_KIND_ESTIMATOR; }))
+    SyntheticStream::prerender(suite_calibration(), kLongestImageStreamSeconds, options.seed);
   for (const PluginRef& ref : plugins) {
     for (const PluginCheck& c : plugin_checks()) {
       if (c.kind != 0 && c.kind != ref.kind) continue;

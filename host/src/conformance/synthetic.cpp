@@ -5,7 +5,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <map>
 #include <random>
+#include <tuple>
 
 namespace crvios::conformance {
 
@@ -56,6 +59,29 @@ uint32_t hash3(int32_t x, int32_t y, uint64_t seed) {
   h *= 0xc4ceb9fe1a85ec53ull;
   h ^= h >> 33;
   return static_cast<uint32_t>(h);
+}
+
+/// One rendered image of the process-wide cache (see prerender()).
+struct CachedImage {
+  crvios_camera_calibration camera;
+  std::vector<uint8_t> pixels;
+};
+using CacheKey = std::tuple<uint64_t, uint32_t, size_t>;  // seed, camera, frame index
+
+std::map<CacheKey, CachedImage>& image_cache() {
+  static std::map<CacheKey, CachedImage> cache;
+  return cache;
+}
+
+/// crvios_camera_calibration has no padding (six uint32_t, then doubles).
+bool same_camera(const crvios_camera_calibration& a, const crvios_camera_calibration& b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+const CachedImage* cached_image(uint64_t seed, uint32_t camera, size_t index, const crvios_camera_calibration& cam) {
+  const auto& cache = image_cache();
+  const auto it = cache.find({seed, camera, index});
+  return it != cache.end() && same_camera(it->second.camera, cam) ? &it->second : nullptr;
 }
 
 }  // namespace
@@ -149,11 +175,15 @@ void SyntheticStream::render(size_t index, uint32_t camera, std::vector<uint8_t>
   const Eigen::Matrix3d R_w_c = R_w_i * T_i_c_m.block<3, 3>(0, 0);
   const Eigen::Vector3d p_w_c = R_w_i * T_i_c_m.block<3, 1>(0, 3) + p_w_i;
   out.assign(static_cast<size_t>(w) * h, 0);
+  // Written out rather than R_w_c * ray: under the sanitizers Eigen's small
+  // products are not inlined, and this loop runs for every pixel.
+  const double* R = R_w_c.data();  // column-major
   for (size_t k = 0; k < static_cast<size_t>(w) * h; ++k) {
-    const Eigen::Vector3d d_w = R_w_c * Eigen::Vector3d(rays[2 * k], rays[2 * k + 1], 1.0);
-    if (d_w.z() <= 1e-6) continue;  // looks below the horizon: black
-    const double s = (kCeilingM - p_w_c.z()) / d_w.z();
-    const double x = (p_w_c.x() + s * d_w.x()) / kCellM, y = (p_w_c.y() + s * d_w.y()) / kCellM;
+    const double rx = rays[2 * k], ry = rays[2 * k + 1];
+    const double dx = R[0] * rx + R[3] * ry + R[6], dy = R[1] * rx + R[4] * ry + R[7], dz = R[2] * rx + R[5] * ry + R[8];
+    if (dz <= 1e-6) continue;  // looks below the horizon: black
+    const double s = (kCeilingM - p_w_c.z()) / dz;
+    const double x = (p_w_c.x() + s * dx) / kCellM, y = (p_w_c.y() + s * dy) / kCellM;
     const auto bx = static_cast<int32_t>(std::floor(x));
     const auto by = static_cast<int32_t>(std::floor(y));
     const uint32_t hv = hash3(bx, by, seed_);
@@ -172,7 +202,8 @@ void SyntheticStream::render(size_t index, uint32_t camera, std::vector<uint8_t>
 const crvios_frame& SyntheticStream::frame(size_t index) {
   const uint32_t cams = static_cast<uint32_t>(images_.size());
   for (uint32_t k = 0; k < cams; ++k) {
-    render(index, k, pixels_[k]);
+    const CachedImage* cached = cached_image(seed_, k, index, calibration_.cameras[k]);
+    if (cached == nullptr) render(index, k, pixels_[k]);
     crvios_image& im = images_[k];
     im = crvios_image{};
     im.struct_size = sizeof im;
@@ -181,7 +212,7 @@ const crvios_frame& SyntheticStream::frame(size_t index) {
     im.stride_bytes = im.width;
     im.pixel_format = CRVIOS_PIXEL_GRAY8;
     im.camera_index = k;
-    im.data = pixels_[k].data();
+    im.data = cached != nullptr ? cached->pixels.data() : pixels_[k].data();
   }
   frame_ = crvios_frame{};
   frame_.struct_size = sizeof frame_;
@@ -189,6 +220,18 @@ const crvios_frame& SyntheticStream::frame(size_t index) {
   frame_.t_ns = frame_times_[index];
   frame_.images = images_.data();
   return frame_;
+}
+
+void SyntheticStream::prerender(const crvios_calibration& calibration, double duration_s, uint64_t seed) {
+  SyntheticStream s(calibration, duration_s, seed);
+  auto& cache = image_cache();
+  for (size_t f = 0; f < s.frame_times_.size(); ++f)
+    for (uint32_t k = 0; k < static_cast<uint32_t>(s.images_.size()); ++k) {
+      if (cached_image(seed, k, f, calibration.cameras[k]) != nullptr) continue;
+      CachedImage image{calibration.cameras[k], {}};
+      s.render(f, k, image.pixels);
+      cache[{seed, k, f}] = std::move(image);
+    }
 }
 
 }  // namespace crvios::conformance

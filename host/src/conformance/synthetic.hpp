@@ -21,6 +21,10 @@
 
 namespace crvios::conformance {
 
+/// The longest stream a check feeds an estimator (estimator.replay,
+/// estimator.produces_state, params.online_streaming).
+inline constexpr double kLongestImageStreamSeconds = 3.0;
+
 class SyntheticStream {
  public:
   struct Item {
@@ -40,6 +44,14 @@ class SyntheticStream {
   /// A frame with one image per calibrated camera; valid until the next
   /// call of frame() on this object.
   const crvios_frame& frame(size_t index);
+
+  /// Renders the images of the first `duration_s` seconds of the stream of
+  /// (calibration, seed) into a cache of this process, which frame() of
+  /// every later stream of the same calibration and seed reads instead of
+  /// rendering. The suite calls it in the parent before it forks the
+  /// checks: they replay the same seconds, each in its own child, and
+  /// rendering was most of their time under the sanitizers.
+  static void prerender(const crvios_calibration& calibration, double duration_s, uint64_t seed);
 
  private:
   /// Renders camera `camera` at the IMU pose of frame `index`.

@@ -67,7 +67,14 @@ void render_albedo(const Scene& scene, const CameraRays& rays, const Eigen::Isom
     float* z = depth ? depth->ptr<float>(r) : nullptr;
     const size_t base = static_cast<size_t>(r) * static_cast<size_t>(rays.width);
     for (int c = 0; c < rays.width; ++c) {
-      const Eigen::Vector3f d = R * rays.ray[base + static_cast<size_t>(c)];
+      // R * ray written out, summed in the order of Eigen's unrolled
+      // reduction, a + (b + c), so that the floats are the same: the
+      // sanitizer build does not inline Eigen's small products, and this
+      // runs for every pixel of every blur sample.
+      const Eigen::Vector3f& b = rays.ray[base + static_cast<size_t>(c)];
+      const Eigen::Vector3f d(R(0, 0) * b.x() + (R(0, 1) * b.y() + R(0, 2) * b.z()),
+                              R(1, 0) * b.x() + (R(1, 1) * b.y() + R(1, 2) * b.z()),
+                              R(2, 0) * b.x() + (R(2, 1) * b.y() + R(2, 2) * b.z()));
       if (!scene.intersect(o, d, hit, candidates.data(), candidates.size())) {
         if (z) z[c] = 0;
         continue;

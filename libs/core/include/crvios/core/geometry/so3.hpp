@@ -101,13 +101,9 @@ inline Eigen::Matrix3d orthonormalize(const Eigen::Matrix3d& R) {
 
 /// Rotation R_w_i (yaw left free at 0) that takes the measured specific force
 /// direction at rest, f_i (reads +g upward), to +z of the world.
-inline Eigen::Quaterniond gravity_aligned_rotation(const Eigen::Vector3d& f_i) {
-  Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(f_i.normalized(), Eigen::Vector3d::UnitZ());
-  // FromTwoVectors leaves some yaw; remove it so that yaw is exactly 0.
-  const Eigen::Matrix3d R = q.toRotationMatrix();
-  const double yaw = std::atan2(R(1, 0), R(0, 0));
-  return (Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()) * q).normalized();
-}
+/// Out of line (so3.cpp): Eigen's FromTwoVectors instantiates an SVD, which
+/// took 6 s of compile time in every file that includes this header.
+Eigen::Quaterniond gravity_aligned_rotation(const Eigen::Vector3d& f_i);
 
 /// Yaw of R_w_b about world z (ZYX convention), radians.
 inline double yaw_of(const Eigen::Matrix3d& R_w_b) { return std::atan2(R_w_b(1, 0), R_w_b(0, 0)); }

@@ -33,7 +33,11 @@ class FeatureSim {
  public:
   FeatureSim(const crvios::Calibration& calib, std::vector<Eigen::Vector3d> landmarks, int max_features,
              double pixel_noise, uint32_t seed)
-      : calib_(calib), lm_(std::move(landmarks)), max_(max_features), noise_(pixel_noise), rng_(seed) {}
+      : calib_(calib), lm_(std::move(landmarks)), max_(max_features), noise_(pixel_noise), rng_(seed) {
+    // Once, not per landmark: composing and inverting the extrinsics was a
+    // third of the msckf tests' time under the sanitizers.
+    for (size_t c = 0; c < 2; ++c) T_c_i_[c] = calib_.T_i_c(c).inverse();
+  }
 
   std::vector<crvios::msckf::FeatureMeasurement> observe(const Eigen::Matrix3d& R_w_i, const Eigen::Vector3d& p_w_i) {
     std::vector<crvios::msckf::FeatureMeasurement> out;
@@ -45,8 +49,7 @@ class FeatureSim {
       Eigen::Vector2d n[2];
       bool seen[2] = {false, false};
       for (int c = 0; c < 2; ++c) {
-        const Eigen::Isometry3d T_i_c = calib_.T_i_c(static_cast<size_t>(c));
-        const Eigen::Vector3d p_c = T_i_c.inverse() * (R_w_i.transpose() * (lm_[k] - p_w_i));
+        const Eigen::Vector3d p_c = T_c_i_[c] * (R_w_i.transpose() * (lm_[k] - p_w_i));
         if (p_c.z() < 0.3) continue;
         const auto& cam = calib_.cameras[static_cast<size_t>(c)];
         n[c] = p_c.head<2>() / p_c.z();
@@ -89,6 +92,7 @@ class FeatureSim {
     int life;
   };
   crvios::Calibration calib_;
+  Eigen::Isometry3d T_c_i_[2];
   std::vector<Eigen::Vector3d> lm_;
   int max_;
   double noise_;

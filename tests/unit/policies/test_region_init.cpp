@@ -294,3 +294,38 @@ TEST_CASE("region_init: every table file of tables/ parses (fitted ones with the
   }
   CHECK(files >= 4);
 }
+
+TEST_CASE("region_init: a fitted table gives, on every board of its fit, the setting the fit chose there") {
+  size_t checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kTables)) {
+    if (entry.path().extension() != ".json") continue;
+    const std::string name = entry.path().stem().string();
+    const nlohmann::json table = table_json(name);
+    if (!table.contains("_fit")) continue;
+    // Iterators, not structured bindings: INFO's lambda cannot capture a
+    // binding in C++17 (clang refuses it).
+    const nlohmann::json& boards = table["_fit"]["boards"];
+    for (auto b = boards.begin(); b != boards.end(); ++b) {
+      const std::string board_name = b.key();
+      const nlohmann::json& fit = b.value();
+      INFO(name << " on " << board_name);
+      // Declared with a default no fit chooses, so that every output shows
+      // up as a change; the ids live in `ids` while the infos point at them.
+      std::vector<std::string> ids;
+      for (auto c = fit["chosen"].begin(); c != fit["chosen"].end(); ++c) ids.push_back(c.key());
+      test::Estimator e = board(fit["cores"].get<uint32_t>(), fit["freq_max_ghz"].get<double>());
+      e.params.clear();
+      for (const std::string& id : ids) e.params.push_back(test::param(id.c_str(), 1, 1000, 999, true, false));
+      e.reset_values();
+      const Started s = start(e, named(name));
+      REQUIRE(s.status == CRVIOS_OK);
+      CHECK(static_cast<int>(s.region) == std::stoi(fit["region"].get<std::string>().substr(1)));
+      for (const std::string& id : ids) {
+        INFO(id);
+        CHECK(change(s, id.c_str()) == doctest::Approx(fit["chosen"][id].get<double>()));
+      }
+      ++checked;
+    }
+  }
+  CHECK(checked >= 12);  // msckf-fitted, msckf-fitted-w, vins-fitted, okvis-fitted: three boards each
+}

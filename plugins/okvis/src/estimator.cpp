@@ -21,7 +21,8 @@ using backend::Landmark;
 struct Estimator::Impl {
   EstimatorOptions options;
   backend::Rig rig;
-  Eigen::Isometry3d T_c1_c0;
+  Eigen::Isometry3d T_i_c_calibrated[2];  ///< as given; the extrinsic prior's centre
+  Eigen::Isometry3d T_c1_c0;  ///< from the current extrinsic estimates
   Detector detector;
   common::StaticInitializer static_init;
   std::vector<common::ImuMeasurement> imu;
@@ -35,13 +36,24 @@ struct Estimator::Impl {
       : options(o), detector(o.detector), static_init(o.init), g_w(0.0, 0.0, -o.gravity) {
     rig.cam[0] = std::make_shared<core::CameraModel>(cam0);
     rig.cam[1] = std::make_shared<core::CameraModel>(cam1);
-    rig.T_i_c_iso[0] = T_i_c0;
-    rig.T_i_c_iso[1] = T_i_c1;
+    T_i_c_calibrated[0] = T_i_c0;
+    T_i_c_calibrated[1] = T_i_c1;
+    restore_calibration();
+  }
+
+  /// The extrinsic blocks back at the given calibration.
+  void restore_calibration() {
     for (int c = 0; c < 2; ++c) {
-      const Eigen::Isometry3d& T = rig.T_i_c_iso[c];
+      const Eigen::Isometry3d& T = T_i_c_calibrated[c];
       optimization::set_pose(rig.T_i_c[c].data(), T.translation(), Eigen::Quaterniond(T.linear()));
     }
-    T_c1_c0 = T_i_c1.inverse() * T_i_c0;
+    extrinsics_moved();
+  }
+
+  /// After the extrinsic blocks changed: everything derived from them.
+  void extrinsics_moved() {
+    rig.sync();
+    T_c1_c0 = rig.T_i_c_iso[1].inverse() * rig.T_i_c_iso[0];
   }
 
   /// Samples before t_ns are no longer needed, but the one just before it
@@ -79,6 +91,13 @@ struct Estimator::Impl {
     f->images = std::move(images);
     window.frames.push_back(std::move(f));
     window.priors.push_back(backend::initial_prior(window.newest(), sigma_tilt, sigma_v, 0.01, 0.1));
+    if (options.estimate_extrinsics) {
+      // A restart also restarts the calibration: an extrinsic estimate may
+      // be what failed.
+      restore_calibration();
+      window.priors.push_back(
+          backend::extrinsic_prior(rig, options.extrinsic_sigma_rot_rad, options.extrinsic_sigma_trans_m));
+    }
     rep.stereo_matched = add_stereo_landmarks(window.newest());
     rep.keyframe = true;
     initialized = true;
@@ -242,6 +261,12 @@ struct Estimator::Impl {
     if (s.b_a.norm() > 3.0) return "accelerometer bias above 3 m/s^2";
     if ((s.p_w_i - predicted.p_w_i).norm() > 1.0) return "solve moved the newest frame > 1 m from the IMU prediction";
     if (weak_frames >= options.min_tracked_frames) return "too few landmarks matched";
+    for (int c = 0; c < 2; ++c) {
+      const Eigen::Isometry3d d = T_i_c_calibrated[c].inverse() * rig.T_i_c_iso[c];
+      if (!d.matrix().allFinite() || d.translation().norm() > options.extrinsic_max_trans_m ||
+          Eigen::AngleAxisd(d.linear()).angle() > options.extrinsic_max_rot_rad)
+        return "extrinsic estimate of cam" + std::to_string(c) + " far from the calibration";
+    }
     return "";
   }
 };
@@ -267,6 +292,8 @@ void Estimator::add_imu(const common::ImuMeasurement& m) {
 bool Estimator::initialized() const { return impl_->initialized; }
 
 common::NavState Estimator::newest_state() const { return impl_->window.newest().nav_state(); }
+
+Eigen::Isometry3d Estimator::T_i_c(int cam) const { return impl_->rig.T_i_c_iso[cam == 0 ? 0 : 1]; }
 
 FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv::Mat& cam1) {
   Impl& s = *impl_;
@@ -336,11 +363,13 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
   for (auto& fr : s.window.frames)
     if (fr->imu_from_prev) fr->imu_from_prev->repropagate_if_far(fr->bias(), 0.01, 0.1);
   backend::SolveSettings settings;
+  settings.estimate_extrinsics = s.options.estimate_extrinsics;
   settings.cauchy_scale = s.options.cauchy_scale;
   settings.max_iterations = s.options.max_iterations;
   settings.max_time_s = s.options.max_solver_time_s;
   settings.g_w = s.g_w;
   const backend::SolveResult solved = backend::solve_window(s.window, s.rig, settings);
+  s.extrinsics_moved();
   backend::remove_outliers(s.window, s.rig, s.options.outlier_sigmas);
   rep.iterations = solved.iterations;
   rep.landmarks_used = solved.landmarks;

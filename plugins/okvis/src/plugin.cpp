@@ -64,12 +64,28 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
                              "", 0.0, 1.0, 0.5, false, false});
     p_ratio_ = declare_param({"okvis.keyframe_match_ratio", "matched-keypoint share below which a keyframe is made",
                               "", 0.0, 1.0, 0.3, false, false});
+    p_subpixel_ = declare_param({"okvis.subpixel",
+                                 "1: keypoints at the peak of a quadric fitted to their 3x3 Harris responses (BRISK's "
+                                 "refinement); 0: at integer pixels",
+                                 "", 0, 1, 1, true, false});
+    p_calib_ = declare_param({"okvis.estimate_extrinsics",
+                              "1: both cameras' extrinsics T_i_c estimated online under a prior around the calibration "
+                              "(OKVIS's online calibration); 0: held constant",
+                              "", 0, 1, 1, true, false});
+    p_calib_rot_ = declare_param({"okvis.extrinsic_prior_deg", "prior std of each extrinsic's rotation, per axis",
+                                  "deg", 0.01, 10.0, 0.5, false, false});
+    p_calib_trans_ = declare_param({"okvis.extrinsic_prior_mm", "prior std of each extrinsic's translation, per axis",
+                                    "mm", 0.1, 100.0, 5.0, false, false});
   }
 
   int32_t on_start() override {
     crvios::okvis::EstimatorOptions o;
     o.detector.max_features = static_cast<int>(param(p_max_features_));
     o.detector.harris_threshold = param(p_harris_);
+    o.detector.subpixel = param(p_subpixel_) != 0.0;
+    o.estimate_extrinsics = param(p_calib_) != 0.0;
+    o.extrinsic_sigma_rot_rad = param(p_calib_rot_) * 3.14159265358979323846 / 180.0;
+    o.extrinsic_sigma_trans_m = param(p_calib_trans_) * 1e-3;
     o.stereo.max_hamming = static_cast<int>(param(p_hamming_));
     o.projection.max_hamming = o.stereo.max_hamming;
     o.keyframe_window = static_cast<int>(param(p_keyframes_));
@@ -141,7 +157,8 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
   int64_t last_t_ns_ = -1;
   bool reset_ = false;
   size_t p_max_features_, p_keyframes_, p_imu_frames_, p_max_iterations_, p_harris_, p_hamming_, p_sigma_,
-      p_solver_time_, p_imu_noise_scale_, p_area_, p_ratio_;
+      p_solver_time_, p_imu_noise_scale_, p_area_, p_ratio_, p_subpixel_, p_calib_,
+      p_calib_rot_, p_calib_trans_;
   OkvisStages stages_{stages()};
 };
 

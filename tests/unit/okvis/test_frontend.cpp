@@ -11,10 +11,13 @@
 #include <crvios/test_support/sequences.hpp>
 
 #include <doctest/doctest.h>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <map>
+#include <string>
 
 namespace fs = std::filesystem;
 using namespace crvios;
@@ -88,12 +91,84 @@ TEST_CASE("okvis front-end: Harris keypoints spread over the image, BRISK descri
   for (size_t a = 0; a < features.keypoints.size(); ++a)
     for (size_t b = a + 1; b < features.keypoints.size(); ++b)
       closest = std::min(closest, (features.keypoints[a].uv - features.keypoints[b].uv).cwiseAbs().maxCoeff());
-  CHECK(closest > o.min_distance);
+  // min_distance holds between the integer maxima; the sub-pixel
+  // refinement moves each by at most a pixel.
+  CHECK(closest > o.min_distance - 2);
   const uint8_t* d0 = features.descriptors.ptr<uint8_t>(0);
   const uint8_t* d1 = features.descriptors.ptr<uint8_t>(1);
   CHECK(okvis::hamming(d0, d0) == 0);
   CHECK(okvis::hamming(d0, d1) == okvis::hamming(d1, d0));
   CHECK(okvis::hamming(d0, d1) > 0);
+}
+
+namespace {
+
+/// A bright right-angled wedge on a dark ground, its apex at (x0, y0) and
+/// turned by angle_rad; each pixel is the mean of 8 x 8 samples (the pixel
+/// area), then blurred by a Gaussian of 1 px (the optics).
+cv::Mat corner_image(double x0, double y0, double angle_rad) {
+  cv::Mat area(160, 200, CV_32F);
+  const double c = std::cos(angle_rad), s = std::sin(angle_rad);
+  for (int y = 0; y < area.rows; ++y) {
+    for (int x = 0; x < area.cols; ++x) {
+      int bright = 0;
+      for (int j = 0; j < 8; ++j) {
+        for (int i = 0; i < 8; ++i) {
+          const double u = x + (i + 0.5) / 8.0 - 0.5 - x0, v = y + (j + 0.5) / 8.0 - 0.5 - y0;
+          bright += (c * u + s * v > 0.0 && -s * u + c * v > 0.0) ? 1 : 0;
+        }
+      }
+      area.at<float>(y, x) = static_cast<float>(50.0 + 150.0 * bright / 64.0);
+    }
+  }
+  cv::Mat blurred, image;
+  cv::GaussianBlur(area, blurred, cv::Size(0, 0), 1.0);
+  blurred.convertTo(image, CV_8U);  // rounds
+  return image;
+}
+
+}  // namespace
+
+TEST_CASE("okvis front-end: keypoints follow a sub-pixel shift of the image") {
+  // The same corner moved by fractions of a pixel: a detector that
+  // localizes it well reports the same offset from the apex each time. The
+  // Harris peak of a corner lies a little inside the apex, so the offset
+  // itself is not zero; its spread over the shifts is the localization
+  // error a track sees. Integer maxima spread by about 0.4 px (RMS).
+  okvis::DetectorOptions o;
+  o.max_features = 10;
+  okvis::DetectorOptions integer = o;
+  integer.subpixel = false;
+  const okvis::Detector refined(o), rounded(integer);
+  for (const double angle : {0.3, 0.8, 1.3}) {
+    CAPTURE(angle);
+    std::vector<Eigen::Vector2d> refined_offsets, rounded_offsets;
+    for (int k = 0; k < 16; ++k) {
+      const Eigen::Vector2d apex(97.1 + 0.25 * (k % 4), 81.05 + 0.25 * (k / 4));
+      const cv::Mat image = corner_image(apex.x(), apex.y(), angle);
+      for (const okvis::Detector* detector : {&refined, &rounded}) {
+        const okvis::ImageFeatures f = detector->detect(image);
+        REQUIRE(!f.keypoints.empty());
+        const auto nearest = std::min_element(f.keypoints.begin(), f.keypoints.end(), [&](const auto& a, const auto& b) {
+          return (a.uv - apex).norm() < (b.uv - apex).norm();
+        });
+        REQUIRE((nearest->uv - apex).norm() < 3.0);
+        (detector == &refined ? refined_offsets : rounded_offsets).push_back(nearest->uv - apex);
+      }
+    }
+    auto rms_spread = [](const std::vector<Eigen::Vector2d>& d) {
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (const Eigen::Vector2d& x : d) mean += x / static_cast<double>(d.size());
+      double sum = 0.0;
+      for (const Eigen::Vector2d& x : d) sum += (x - mean).squaredNorm();
+      return std::sqrt(sum / static_cast<double>(d.size()));
+    };
+    const double refined_rms = rms_spread(refined_offsets), rounded_rms = rms_spread(rounded_offsets);
+    MESSAGE("angle " << angle << ": keypoint offset spread over 16 shifts, refined " << refined_rms
+                     << " px RMS, integer " << rounded_rms << " px RMS");
+    CHECK(rounded_rms > 0.3);
+    CHECK(refined_rms < 0.12);
+  }
 }
 
 TEST_CASE("okvis front-end: stereo matches triangulate, projection matching finds the landmarks where the true pose puts them") {
@@ -142,7 +217,10 @@ TEST_CASE("okvis front-end: stereo matches triangulate, projection matching find
                   << " px, " << 100.0 * within_3px << " % within 3 px");
   // A floor on recall; precision is what the two checks after it hold. The
   // rendered frames differ in the last bits between compilers, and so does the
-  // share matched: 29 of 79 with GCC, 24 of 77 with clang (ASan build).
+  // share matched: 35 of 83 with GCC (29 of 79 at integer keypoints; 24 of 77
+  // with clang, ASan build, at integer keypoints). Most landmarks missed here
+  // have their keypoint re-detected within 1.5 px, at a Hamming distance just
+  // above max_hamming.
   CHECK(matched > static_cast<int>(predicted.size()) / 4);
   // The search radius is 20 px: wrong matches would spread over it.
   CHECK(errors[errors.size() / 2] < 1.5);
@@ -189,4 +267,51 @@ TEST_CASE("okvis keyframes: one at the start, none more at rest, then a steady s
   const double travelled_est = estimator.newest_state().p_w_i.norm();
   MESSAGE("displacement since the start: " << travelled_est << " m estimated, " << travelled_true << " m true");
   CHECK(std::abs(travelled_est - travelled_true) < 0.1 + 0.1 * travelled_true);
+}
+
+TEST_CASE("okvis online extrinsics: a rotated camera-IMU calibration is pulled back towards the truth") {
+  // Both cameras handed to the estimator turned by 1 deg about an axis
+  // through the rig (the same error for the pair, as a wrong cam0-IMU
+  // calibration of a stereo rig gives): in motion, the reprojections of the
+  // window disagree with the IMU unless the extrinsics move back.
+  const Sequence& s = sequence();
+  const Eigen::Vector3d axis = Eigen::Vector3d(1.0, -2.0, 0.5).normalized();
+  const Eigen::Matrix3d R_err = Eigen::AngleAxisd(1.0 * M_PI / 180.0, axis).toRotationMatrix();
+  Eigen::Isometry3d T_i_c0 = s.rig.T_i_c0, T_i_c1 = s.rig.T_i_c1;
+  T_i_c0.linear() = R_err * T_i_c0.linear();
+  T_i_c1.linear() = R_err * T_i_c1.linear();
+  auto rotation_error_deg = [&](const Eigen::Isometry3d& estimate, const Eigen::Isometry3d& truth) {
+    return Eigen::AngleAxisd(estimate.linear().transpose() * truth.linear()).angle() * 180.0 / M_PI;
+  };
+  for (const bool estimate : {true, false}) {
+    CAPTURE(estimate);
+    okvis::EstimatorOptions o;
+    o.imu_noise = optimization::ImuNoise::from_abi(s.abi.imu);
+    o.gravity = s.abi.imu.gravity_magnitude;
+    o.init.gravity = o.gravity;
+    o.estimate_extrinsics = estimate;
+    okvis::Estimator estimator(o, s.rig.cam0, *s.rig.cam1, T_i_c0, T_i_c1);
+    int resets = 0;
+    for (const dataset::Event& e : s.events) {
+      if (e.kind == dataset::Event::Kind::Imu) {
+        estimator.add_imu({e.imu.t_ns, e.imu.gyro_i, e.imu.accel_i});
+        continue;
+      }
+      resets += estimator.process_frame(e.frame.t_ns, e.frame.images[0], e.frame.images[1]).reset ? 1 : 0;
+    }
+    REQUIRE(estimator.initialized());
+    CHECK(resets == 0);
+    // The written calibration is itself off the rendered rig by a Kalibr-size
+    // error (0.1 deg per axis, 1 sigma); it is the reference here.
+    const double e0 = rotation_error_deg(estimator.T_i_c(0), s.rig.T_i_c0);
+    const double e1 = rotation_error_deg(estimator.T_i_c(1), s.rig.T_i_c1);
+    MESSAGE(std::string(estimate ? "estimated" : "held") << " extrinsics after 3.5 s: rotation error cam0 " << e0 << " deg, cam1 "
+                                              << e1 << " deg (given: 1 deg)");
+    if (estimate) {
+      CHECK(e0 < 0.5);
+      CHECK(e1 < 0.5);
+    } else {
+      CHECK(e0 == doctest::Approx(1.0).epsilon(1e-6));
+    }
+  }
 }

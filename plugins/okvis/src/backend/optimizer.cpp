@@ -52,7 +52,7 @@ SolveResult solve_window(Window& w, Rig& rig, const SolveSettings& s) {
   }
   for (auto& T : rig.T_i_c) {
     problem.AddParameterBlock(T.data(), optimization::kPoseSize, &manifold);
-    problem.SetParameterBlockConstant(T.data());
+    if (!s.estimate_extrinsics) problem.SetParameterBlockConstant(T.data());
   }
   std::vector<std::unique_ptr<ceres::CostFunction>> costs;
   for_each_imu_link(w, [&](Frame& a, Frame& b) {
@@ -77,6 +77,7 @@ SolveResult solve_window(Window& w, Rig& rig, const SolveSettings& s) {
   ceres::Solver::Options options = optimization::make_solver_options(settings);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
+  rig.sync();
   out.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
   out.usable = summary.IsSolutionUsable();
   return out;

@@ -19,6 +19,10 @@ optimization::ImuBias Frame::bias() const { return optimization::bias_from_speed
 
 Eigen::Isometry3d Frame::T_w_i() const { return optimization::pose_to_isometry(pose.data()); }
 
+void Rig::sync() {
+  for (int c = 0; c < 2; ++c) T_i_c_iso[c] = optimization::pose_to_isometry(T_i_c[c].data());
+}
+
 bool Landmark::observed_by(const Frame* f) const {
   return std::any_of(observations.begin(), observations.end(), [&](const Observation& o) { return o.frame == f; });
 }
@@ -89,6 +93,25 @@ Prior initial_prior(Frame& f, double sigma_tilt, double sigma_v, double sigma_bg
   Prior p;
   p.cost = std::make_unique<optimization::MarginalizationPrior>(std::move(blocks), std::move(J0),
                                                                 Eigen::VectorXd::Zero(15));
+  p.blocks = p.cost->parameter_blocks();
+  return p;
+}
+
+Prior extrinsic_prior(Rig& rig, double sigma_rot_rad, double sigma_trans_m) {
+  using Block = optimization::MarginalizationPrior::Block;
+  std::vector<Block> blocks;
+  Eigen::MatrixXd J0 = Eigen::MatrixXd::Zero(12, 12);
+  for (int c = 0; c < 2; ++c) {
+    std::array<double, 7>& T = rig.T_i_c[c];
+    blocks.push_back({T.data(), 7, 6, true, std::vector<double>(T.begin(), T.end())});
+    // Isotropic: the frame the rotation tangent is expressed in does not
+    // change its norm.
+    J0.block<3, 3>(6 * c, 6 * c) = Eigen::Matrix3d::Identity() / sigma_trans_m;
+    J0.block<3, 3>(6 * c + 3, 6 * c + 3) = Eigen::Matrix3d::Identity() / sigma_rot_rad;
+  }
+  Prior p;
+  p.cost = std::make_unique<optimization::MarginalizationPrior>(std::move(blocks), std::move(J0),
+                                                                Eigen::VectorXd::Zero(12));
   p.blocks = p.cost->parameter_blocks();
   return p;
 }

@@ -61,8 +61,10 @@ struct Prior {
 
 struct Rig {
   std::shared_ptr<const core::CameraModel> cam[2];
-  std::array<double, 7> T_i_c[2];  ///< extrinsic pose blocks, held constant
-  Eigen::Isometry3d T_i_c_iso[2];
+  std::array<double, 7> T_i_c[2];  ///< extrinsic pose blocks [p_i_c, q_i_c xyzw]
+  Eigen::Isometry3d T_i_c_iso[2];  ///< the same, kept equal to the blocks by sync()
+  /// Refreshes T_i_c_iso from the blocks (after a solve moved them).
+  void sync();
 };
 
 /// Everything the estimator keeps between frames.
@@ -86,6 +88,7 @@ struct Window {
 };
 
 struct SolveSettings {
+  bool estimate_extrinsics = false;  ///< false: the rig's blocks are constant
   double cauchy_scale = 1.0;
   int max_iterations = 10;
   double max_time_s = 0.03;
@@ -124,5 +127,9 @@ void marginalize(Window& w, Rig& rig, const Departure& d, double cauchy_scale, c
 /// A prior on a new first frame: position and yaw held (the gauge), roll
 /// and pitch, velocity and biases with the given standard deviations.
 Prior initial_prior(Frame& f, double sigma_tilt, double sigma_v, double sigma_bg, double sigma_ba);
+
+/// A prior holding each camera's extrinsic block near its current value:
+/// translation and rotation with the given standard deviations per axis.
+Prior extrinsic_prior(Rig& rig, double sigma_rot_rad, double sigma_trans_m);
 
 }  // namespace crvios::okvis::backend

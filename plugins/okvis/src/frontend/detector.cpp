@@ -88,6 +88,43 @@ struct Candidate {
   int x, y;
 };
 
+/// Sub-pixel position of the response peak at the integer local maximum
+/// whose response is r[0] (row stride W), as BRISK refines its single-scale
+/// keypoints: the quadric f(u, v) = a + b u + c v + d u^2 + e u v + g v^2
+/// fitted by least squares to the 3x3 neighbourhood (u, v in {-1, 0, 1}),
+/// and its stationary point -H^-1 (b, c), H = [2d e; e 2g].
+///
+/// On the symmetric 3x3 grid the least-squares coefficients decouple:
+/// b = sum(u r) / 6, c = sum(v r) / 6, e = sum(u v r) / 4, and
+/// d = sum_{u = +-1} r / 6 - sum_{u = 0} r / 3 (g likewise in v).
+/// Returns (0, 0) where the quadric has no maximum (H not negative definite:
+/// an edge or a flat response) or its maximum lies more than a pixel away,
+/// where the quadric no longer describes the peak; integer positions are
+/// then the better estimate.
+Eigen::Vector2d subpixel_offset(const float* r, int W) {
+  const float m[3][3] = {{r[-W - 1], r[-W], r[-W + 1]}, {r[-1], r[0], r[1]}, {r[W - 1], r[W], r[W + 1]}};
+  double su = 0.0, sv = 0.0, suv = 0.0, su_side = 0.0, su_mid = 0.0, sv_side = 0.0, sv_mid = 0.0;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) {
+      const double v = m[j][i];
+      const int du = i - 1, dv = j - 1;
+      su += du * v;
+      sv += dv * v;
+      suv += du * dv * v;
+      (du != 0 ? su_side : su_mid) += v;
+      (dv != 0 ? sv_side : sv_mid) += v;
+    }
+  }
+  const double b = su / 6.0, c = sv / 6.0, e = suv / 4.0;
+  const double d = su_side / 6.0 - su_mid / 3.0, g = sv_side / 6.0 - sv_mid / 3.0;
+  const double h11 = 2.0 * d, h22 = 2.0 * g, det = h11 * h22 - e * e;
+  if (!(h11 < 0.0) || !(det > 0.0)) return Eigen::Vector2d::Zero();
+  // -H^-1 (b, c) with H^-1 = [h22 -e; -e h11] / det.
+  const Eigen::Vector2d offset(-(h22 * b - e * c) / det, -(h11 * c - e * b) / det);
+  if (!(offset.cwiseAbs().maxCoeff() <= 1.0)) return Eigen::Vector2d::Zero();
+  return offset;
+}
+
 }  // namespace
 
 ImageFeatures Detector::detect(const cv::Mat& image) const {
@@ -129,8 +166,10 @@ ImageFeatures Detector::detect(const cv::Mat& image) const {
     const cv::Rect box(c.x - o.min_distance, c.y - o.min_distance, 2 * o.min_distance + 1, 2 * o.min_distance + 1);
     taken(box & cv::Rect(0, 0, image.cols, image.rows)).setTo(1);
     used[k] = 1;
-    kps.emplace_back(static_cast<float>(c.x), static_cast<float>(c.y), static_cast<float>(kReferenceSize), -1.0f,
-                     c.response);
+    const Eigen::Vector2d offset =
+        o.subpixel ? subpixel_offset(response.data() + static_cast<size_t>(c.y) * W + c.x, W) : Eigen::Vector2d::Zero();
+    kps.emplace_back(static_cast<float>(c.x + offset.x()), static_cast<float>(c.y + offset.y()),
+                     static_cast<float>(kReferenceSize), -1.0f, c.response);
   };
   for (int pass = 0; pass < 2; ++pass) {
     for (size_t k = 0; k < candidates.size() && static_cast<int>(kps.size()) < o.max_features; ++k) {

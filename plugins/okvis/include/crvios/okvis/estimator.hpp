@@ -49,6 +49,16 @@ struct EstimatorOptions {
   /// frames in a row, a non-finite state, implausible biases.
   int min_tracked = 8;
   int min_tracked_frames = 3;
+  /// Online calibration of both cameras' extrinsics T_i_c (OKVIS's online
+  /// extrinsics: one pose block per camera in the window's optimization),
+  /// under a prior around the given calibration with these standard
+  /// deviations per axis. false: the extrinsics are held constant.
+  bool estimate_extrinsics = true;
+  double extrinsic_sigma_rot_rad = 0.5 * 3.14159265358979323846 / 180.0;
+  double extrinsic_sigma_trans_m = 0.005;
+  /// Failure: an extrinsic estimate this far from the calibration.
+  double extrinsic_max_rot_rad = 3.0 * 3.14159265358979323846 / 180.0;
+  double extrinsic_max_trans_m = 0.05;
 };
 
 struct FrameReport {
@@ -82,6 +92,9 @@ class Estimator {
   bool initialized() const;
   /// The newest frame's state (meaningful once initialized()).
   common::NavState newest_state() const;
+  /// The current estimate of camera `cam`'s extrinsic T_i_c (the
+  /// calibration while estimate_extrinsics is false).
+  Eigen::Isometry3d T_i_c(int cam) const;
 
  private:
   struct Impl;

@@ -42,9 +42,13 @@ struct DetectorOptions {
   double harris_threshold = 1e-5;
   int min_distance = 12;    ///< px between two corners (uniformity)
   int border = 24;          ///< px kept clear: the BRISK pattern's reach
+  /// Refine each corner to the peak of a quadric fitted to its 3x3 Harris
+  /// responses (BRISK's single-scale refinement); false: integer pixels.
+  bool subpixel = true;
 };
 
-/// Harris corners, at most max_features, at least min_distance apart,
+/// Harris corners, at most max_features, at least min_distance apart
+/// (measured between their integer maxima), refined to sub-pixel positions,
 /// spread over the grid: each cell first takes its strongest up to an even
 /// share, the remaining budget then goes to the strongest corners left
 /// anywhere (OKVIS's uniformity enforcement). Descriptors by BRISK.

@@ -363,7 +363,7 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
   for (auto& fr : s.window.frames)
     if (fr->imu_from_prev) fr->imu_from_prev->repropagate_if_far(fr->bias(), 0.01, 0.1);
   backend::SolveSettings settings;
-  settings.estimate_extrinsics = s.options.estimate_extrinsics;
+  settings.estimate_extrinsics = s.options.estimate_extrinsics && (s.options.extrinsics_every_frame || f.keyframe);
   settings.cauchy_scale = s.options.cauchy_scale;
   settings.max_iterations = s.options.max_iterations;
   settings.max_time_s = s.options.max_solver_time_s;

@@ -69,9 +69,10 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
                                  "refinement); 0: at integer pixels",
                                  "", 0, 1, 1, true, false});
     p_calib_ = declare_param({"okvis.estimate_extrinsics",
-                              "1: both cameras' extrinsics T_i_c estimated online under a prior around the calibration "
-                              "(OKVIS's online calibration); 0: held constant",
-                              "", 0, 1, 1, true, false});
+                              "both cameras' extrinsics T_i_c estimated online under a prior around the calibration "
+                              "(OKVIS's online calibration): 1 in the solves of new keyframes, 2 in every solve; 0: "
+                              "held constant",
+                              "", 0, 2, 2, true, false});
     p_calib_rot_ = declare_param({"okvis.extrinsic_prior_deg", "prior std of each extrinsic's rotation, per axis",
                                   "deg", 0.01, 10.0, 0.5, false, false});
     p_calib_trans_ = declare_param({"okvis.extrinsic_prior_mm", "prior std of each extrinsic's translation, per axis",
@@ -84,6 +85,7 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
     o.detector.harris_threshold = param(p_harris_);
     o.detector.subpixel = param(p_subpixel_) != 0.0;
     o.estimate_extrinsics = param(p_calib_) != 0.0;
+    o.extrinsics_every_frame = param(p_calib_) == 2.0;
     o.extrinsic_sigma_rot_rad = param(p_calib_rot_) * 3.14159265358979323846 / 180.0;
     o.extrinsic_sigma_trans_m = param(p_calib_trans_) * 1e-3;
     o.stereo.max_hamming = static_cast<int>(param(p_hamming_));

@@ -54,6 +54,10 @@ struct EstimatorOptions {
   /// under a prior around the given calibration with these standard
   /// deviations per axis. false: the extrinsics are held constant.
   bool estimate_extrinsics = true;
+  /// Estimated in every frame's solve; false: only in the solves of new
+  /// keyframes, held in between (a solve with them free costs about 70 %
+  /// more; measured less accurate on V2_01, see the README).
+  bool extrinsics_every_frame = true;
   double extrinsic_sigma_rot_rad = 0.5 * 3.14159265358979323846 / 180.0;
   double extrinsic_sigma_trans_m = 0.005;
   /// Failure: an extrinsic estimate this far from the calibration.

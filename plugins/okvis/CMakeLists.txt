@@ -17,3 +17,10 @@ set_target_properties(okvis_core PROPERTIES
 crvios_warnings(okvis_core)
 
 crvios_add_plugin(okvis SOURCES src/plugin.cpp LINK okvis_core)
+
+# The Harris response is a loop over every pixel of both images per frame; at
+# -O2 GCC keeps its 3-tap sums scalar, and -O3 (unrolling, vectorization)
+# makes it about 2.7 times faster (0.95 against 2.6 ms per 752 x 480 image
+# here). No fast-math, so the arithmetic is the same.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/frontend/detector.cpp
+  PROPERTIES COMPILE_OPTIONS "$<$<NOT:$<CONFIG:Debug>>:-O3>")

@@ -2,9 +2,13 @@
 
 #include <ceres/types.h>
 
+#include <ceres/ordered_groups.h>
+
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <unordered_set>
 
 namespace crvios::optimization {
 
@@ -41,6 +45,17 @@ ceres::Solver::Options make_solver_options(const SolverSettings& settings) {
       break;
   }
   return options;
+}
+
+void eliminate_first(const ceres::Problem& problem, const std::vector<double*>& landmarks,
+                     ceres::Solver::Options& options) {
+  if (landmarks.empty()) return;
+  const std::unordered_set<const double*> eliminated(landmarks.begin(), landmarks.end());
+  std::vector<double*> blocks;
+  problem.GetParameterBlocks(&blocks);
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (double* b : blocks) ordering->AddElementToGroup(b, eliminated.count(b) != 0 ? 0 : 1);
+  options.linear_solver_ordering = std::move(ordering);
 }
 
 }  // namespace crvios::optimization

@@ -61,9 +61,11 @@ SolveResult solve_window(Window& w, Rig& rig, const SolveSettings& s) {
                              b.speed_bias.data());
   });
   SolveResult out;
+  std::vector<double*> points;
   for (auto& [id, lm] : w.landmarks) {
     if (!lm->active()) continue;
     ++out.landmarks;
+    points.push_back(lm->p_w.data());
     for (const Observation& o : lm->observations) {
       costs.push_back(std::make_unique<optimization::PointFactor>(rig.cam[o.cam], o.uv, o.sigma_px));
       problem.AddResidualBlock(costs.back().get(), &loss, point_blocks(rig, o, *lm));
@@ -75,6 +77,7 @@ SolveResult solve_window(Window& w, Rig& rig, const SolveSettings& s) {
   settings.max_iterations = s.max_iterations;
   settings.max_time_seconds = s.max_time_s;
   ceres::Solver::Options options = optimization::make_solver_options(settings);
+  optimization::eliminate_first(problem, points, options);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   rig.sync();

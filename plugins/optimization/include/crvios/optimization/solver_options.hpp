@@ -23,7 +23,10 @@
 // those of one core, as the paper measures; no logging to stdout.
 #pragma once
 
+#include <ceres/problem.h>
 #include <ceres/solver.h>
+
+#include <vector>
 
 namespace crvios::optimization {
 
@@ -38,5 +41,18 @@ struct SolverSettings {
 /// Throws std::invalid_argument (naming the value) on max_iterations < 1, a
 /// non-positive or non-finite time cap, or an unavailable sparse backend.
 ceres::Solver::Options make_solver_options(const SolverSettings& settings);
+
+/// Makes the Schur solvers eliminate exactly `landmarks` (each a parameter
+/// block of `problem`, all of one size) and keep every other block of the
+/// problem in the reduced system. Without it Ceres picks the eliminated set
+/// itself, a greedy independent set that also takes some speed-and-bias
+/// blocks; blocks of mixed sizes then force its unspecialized (dynamic-size)
+/// Schur eliminator, which is several times slower than the fixed-size one
+/// for 2-row residuals on 3D points and 6-dim pose tangents. No effect when
+/// `landmarks` is empty (then there is nothing to eliminate).
+/// Call after the problem is complete; a block added later is in no group,
+/// and Ceres rejects the ordering.
+void eliminate_first(const ceres::Problem& problem, const std::vector<double*>& landmarks,
+                     ceres::Solver::Options& options);
 
 }  // namespace crvios::optimization

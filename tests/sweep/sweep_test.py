@@ -64,6 +64,37 @@ def check_table(results_file):
     return table
 
 
+def kill_session(sid):
+    """SIGKILL every process of session sid, as a lost login session ends
+    them all. Killing the process group is not enough: GNU parallel starts
+    each job in a process group of its own, so a running point would outlive
+    the kill, finish, and race the resumed sweep's count."""
+    end = time.time() + 30
+    while time.time() < end:
+        alive = []
+        for pid in os.listdir("/proc"):
+            if not pid.isdigit():
+                continue
+            try:
+                with open(f"/proc/{pid}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            # After the command name: state, ppid, pgrp, session; zombies
+            # are dead already.
+            if int(fields[3]) == sid and fields[0] != "Z":
+                alive.append(int(pid))
+        if not alive:
+            return
+        for pid in alive:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        time.sleep(0.05)
+    fail(f"processes of session {sid} survived SIGKILL for 30 s")
+
+
 def case_parallel_resume():
     path = write_sweep()
     full = os.path.join(WORK, "full")
@@ -71,8 +102,8 @@ def case_parallel_resume():
         fail("the uninterrupted sweep failed")
     a = check_table(os.path.join(full, "results.csv"))
 
-    # Interrupted: one point at a time, killed (the whole process group, as
-    # a lost session would be) once the first point has finished.
+    # Interrupted: one point at a time, killed (the whole session, as a lost
+    # login would be) once the first point has finished.
     part = os.path.join(WORK, "resumed")
     p = subprocess.Popen(["/usr/bin/python3", SWEEP, "run", path, "--out", part, "--jobs", "1"],
                          start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -84,7 +115,7 @@ def case_parallel_resume():
             if '"complete": true' in open_text(os.path.join(points, name, "summary.json")):
                 first = name
         time.sleep(0.05)
-    os.killpg(p.pid, signal.SIGKILL)
+    kill_session(p.pid)
     p.wait()
     check(first is not None, "the interrupted sweep finished one point before the kill")
     summary_first = os.path.join(points, first, "summary.json")

@@ -87,6 +87,7 @@ class Sweep:
         self.name = doc["name"]
         self.seeds = doc.get("seeds", [1])
         self.fixed = doc.get("set", {})
+        self.order = doc.get("order", "profiles")
         self.axes = grid_axes(doc.get("grid", {}), file)
         self.crvios = _resolve(self.base, doc["crvios"]) if "crvios" in doc else \
             os.path.join(SOURCE_ROOT, "build", "bin", "crvios")
@@ -176,4 +177,11 @@ class Sweep:
                 "profile": prof, "sequence": seq, "board": board,
                 "set": dict(self.fixed, **params),
             })
+        if self.order == "renders":
+            # A virtual-mode CPU figure is thread CPU time, which other load on the machine inflates;
+            # runs compared with each other have to share their load, so start them together.
+            # sorted() is stable: within a render the product's order stays.
+            key = {(s["name"], seed): i for i, (s, seed) in
+                   enumerate(itertools.product(self.sequences, self.seeds))}
+            points.sort(key=lambda p: key[(p["sequence"]["name"], p["coordinates"]["seed"])])
         return points

@@ -181,6 +181,23 @@ def case_bad_input():
     r = sweep("check", path)
     check(r.returncode == 2 and "/grid/frontend.grid_rows,frontend.grid_cols/1: expected 2 value(s)" in r.stderr,
           "a joint grid value of the wrong length is named")
+    path = write_sweep("bad4", order="seeds")
+    r = sweep("check", path)
+    check(r.returncode == 2 and "/order" in r.stderr, "an unknown point order is named by its JSON path")
+    # "renders" starts the points of one (sequence, seed) together, profiles and grid within it.
+    path = write_sweep("order", order="renders", estimators=["msckf", "vins"], seeds=[1, 2])
+    r = sweep("check", path)
+    names = [line for line in r.stdout.splitlines() if "__" in line]
+    renders = [tuple(n.split("__")[1:3]) for n in names]
+    check(r.returncode == 0 and len(names) == 16, f"16 points (2 estimators x 2 sequences x 2 seeds x 2 Phi), "
+          f"found {len(names)}")
+    check(renders == [(q, s) for q in ("easy", "medium") for s in ("s1", "s2") for _ in range(4)],
+          f"order renders: each render's 4 points adjacent, renders in the product's order; got {renders}")
+    check([n.split("__")[0] for n in names[:4]] == ["msckf", "msckf", "vins", "vins"],
+          "within a render the product's order stays (profile, then grid)")
+    r = sweep("check", write_sweep("default_order", estimators=["msckf", "vins"]))
+    names = [line for line in r.stdout.splitlines() if "__" in line]
+    check([n.split("__")[0] for n in names] == ["msckf"] * 4 + ["vins"] * 4, "the default order is profile first")
 
 
 def main():

@@ -1,6 +1,6 @@
-// The CRVIOS profiles name region_init's msckf table (the paper's S-MSCKF
-// table with its Phi rescaled to msckf's feature budget) and carry valid
-// parameters for the two online policies.
+// The CRVIOS profiles name region_init's msckf-fitted table (fitted from a
+// sweep of msckf itself, policies/README.md) and carry valid parameters for
+// the two online policies.
 #include <doctest/doctest.h>
 
 #include <fstream>
@@ -44,7 +44,7 @@ TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in or
     CHECK(j["policies"][0]["plugin"] == "region_init");
     CHECK(j["policies"][1]["plugin"] == "agility_dropper");
     CHECK(j["policies"][2]["plugin"] == "delta_thresholds");
-    CHECK(j["policies"][0]["config"] == nlohmann::json{{"table", "msckf"}});  // by name, no inline copy
+    CHECK(j["policies"][0]["config"] == nlohmann::json{{"table", "msckf-fitted"}});  // by name, no inline copy
     auto region = from_section<crvios::policies::RegionInit>(j["policies"][0]);
     auto agility = from_section<crvios::policies::AgilityDropper>(j["policies"][1]);
     auto delta = from_section<crvios::policies::DeltaThresholds>(j["policies"][2]);
@@ -54,14 +54,18 @@ TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in or
     REQUIRE(region->on_start(ctx, a.d) == CRVIOS_OK);
     REQUIRE(agility->on_start(ctx, b.d) == CRVIOS_OK);
     REQUIRE(delta->on_start(ctx, c.d) == CRVIOS_OK);
-    double phi = 0, rows = 0;
+    double phi = 0, rows = 0, cols = 0, lambda = 0;
     CHECK(a.has_change("frontend.max_features", &phi));
     CHECK(a.has_change("frontend.grid_rows", &rows));
-    // The paper's S-MSCKF Phi (4.61 per cell at 1.7 GHz) in msckf's units:
-    // x 150/80 (msckf's default budget over S-MSCKF's 4 per cell on 4 x 5),
-    // 8.64 per cell x 20 cells.
-    CHECK(phi == 173);
-    CHECK(rows == 4);
+    CHECK(a.has_change("frontend.grid_cols", &cols));
+    CHECK(a.has_change("backend.max_iterations", &lambda));
+    // msckf-fitted's R2 choice, the same on every board of its sweep: Phi
+    // 100 in total on a 3 x 4 grid, Lambda 3 (the paper-derived msckf table
+    // gave 173 on 4 x 5 and Lambda 2 at 1.7 GHz).
+    CHECK(phi == 100);
+    CHECK(rows == 3);
+    CHECK(cols == 4);
+    CHECK(lambda == 3);
   }
   for (const char* name : {"msckf-baseline-i3.json", "msckf-baseline-rpi4.json", "msckf-baseline-stress.json"})
     CHECK(profile(name)["policies"].empty());

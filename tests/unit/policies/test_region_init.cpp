@@ -327,5 +327,6 @@ TEST_CASE("region_init: a fitted table gives, on every board of its fit, the set
       ++checked;
     }
   }
-  CHECK(checked >= 15);  // msckf-fitted, msckf-fitted-w, vins-fitted, okvis-fitted, okvis-fitted-ext: three boards each
+  // msckf-fitted, msckf-fitted-w, vins-fitted, vins-fitted-full, okvis-fitted, okvis-fitted-ext: three boards each
+  CHECK(checked >= 18);
 }

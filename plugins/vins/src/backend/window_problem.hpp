@@ -33,7 +33,7 @@ struct ProblemSettings {
   double cauchy_scale = 1.0;
   Eigen::Vector3d g_w{0.0, 0.0, -9.81};
   int max_iterations = 8;
-  double max_solver_time_s = 0.04;
+  double max_solver_time_s = 0.1;
   double max_depth = 100.0;
   /// The camera-IMU extrinsic is a free block (refined online, kept in the
   /// prior); false: held at its value.

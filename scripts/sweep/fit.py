@@ -17,6 +17,7 @@ sweep boards in it, each swept parameter is fitted as a polynomial in
 nu_max (MHz, least squares, degree min(--degree, boards - 1)); a region
 without a sweep board keeps the base table's outputs (said so in _fit).
 """
+import argparse
 import json
 import math
 import os
@@ -193,6 +194,38 @@ def fit_table(results_file, estimator, epsilon, lam, cost_key, nu_ref, defaults,
     return {"nu_unit": "MHz", "regions": regions, "_fit": fit}
 
 
+def lambda_scan(fit, lams):
+    """Per lambda, the setting each board of a fitted table's _fit would take:
+    lines "lambda L: board=setting ...", "same on every board" when no board
+    differs. Shows where in lambda the boards' choices split, i.e. whether a
+    price of CPU exists at which the polynomials get a slope in nu_max."""
+    ids = list(fit["default"])
+    lines = []
+    for lam in lams:
+        chosen = {}
+        for name, b in fit["boards"].items():
+            feasible = [s for s in b["settings"] if s["loss"] <= fit["epsilon"]]
+            best = min(feasible, key=lambda s: (s["loss"] + lam * s["cost_emulated"] / 100.0, s["cost_emulated"]))
+            chosen[name] = "/".join(f"{best[i]:g}" for i in ids)
+        if len(set(chosen.values())) == 1:
+            lines.append(f"lambda {lam:g}: {next(iter(chosen.values()))} on every board")
+        else:
+            lines.append(f"lambda {lam:g}: " + ", ".join(f"{n} {c}" for n, c in chosen.items()))
+    return [f"settings as {'/'.join(ids)}"] + lines
+
+
+def lambda_list(text):
+    """argparse type of --scan-lambda: comma-separated finite numbers >= 0."""
+    try:
+        lams = [float(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}")
+    bad = [x for x in lams if not math.isfinite(x) or x < 0]
+    if bad:
+        raise argparse.ArgumentTypeError(f"expected lambdas >= 0, got {bad[0]:g}")
+    return lams
+
+
 def cmd_fit(args):
     base = None
     if args.base_table:
@@ -215,6 +248,9 @@ def cmd_fit(args):
     for region, r in f["regions"].items():
         print(f"{region}: " + (json.dumps(table["regions"][region]) if r["fitted"] else r["note"]))
     print(f"wrote {args.out}")
+    if args.scan_lambda:
+        for line in lambda_scan(f, args.scan_lambda):
+            print(line)
     return 0
 
 
@@ -232,5 +268,7 @@ def add_parser(sub):
     p.add_argument("--boards", help="i3,rpi4,...: evaluate a one-board sweep of policy-free virtual-mode points on "
                                     "these boards of boards.json")
     p.add_argument("--degree", type=int, default=1, help="polynomial degree in nu_max (at most boards - 1)")
+    p.add_argument("--scan-lambda", metavar="L1,L2,...", type=lambda_list,
+                   help="also print, for each of these lambdas, the setting each board would take")
     p.add_argument("--crvios", default=os.path.join(SOURCE_ROOT, "build", "bin", "crvios"))
     p.set_defaults(func=cmd_fit)

@@ -198,6 +198,31 @@ def case_bad_input():
     r = sweep("check", write_sweep("default_order", estimators=["msckf", "vins"]))
     names = [line for line in r.stdout.splitlines() if "__" in line]
     check([n.split("__")[0] for n in names] == ["msckf"] * 4 + ["vins"] * 4, "the default order is profile first")
+    check_lambda_scan()
+
+
+def check_lambda_scan():
+    """fit --scan-lambda on a made-up fit: setting 150 is 2 % more accurate than
+    60 and costs 30 points more of a slow board's core, 15 of a fast one's: the
+    slow board takes 60 once lambda * 0.30 > 0.02, the fast one once
+    lambda * 0.15 > 0.02, so they differ for lambda in (0.067, 0.133). Setting
+    400 would win at lambda 1 but is infeasible (loss 8 % > epsilon 5 %)."""
+    from sweep.fit import lambda_scan  # noqa: E402
+    fit = {"epsilon": 0.05, "default": {"frontend.max_features": 150.0}, "boards": {
+        "slow": {"settings": [{"frontend.max_features": 60.0, "loss": 0.02, "cost_emulated": 30.0},
+                              {"frontend.max_features": 150.0, "loss": 0.0, "cost_emulated": 60.0},
+                              {"frontend.max_features": 400.0, "loss": 0.08, "cost_emulated": 5.0}]},
+        "fast": {"settings": [{"frontend.max_features": 60.0, "loss": 0.02, "cost_emulated": 15.0},
+                              {"frontend.max_features": 150.0, "loss": 0.0, "cost_emulated": 30.0},
+                              {"frontend.max_features": 400.0, "loss": 0.08, "cost_emulated": 2.5}]}}}
+    lines = lambda_scan(fit, [0.0, 0.1, 1.0])
+    check(lines == ["settings as frontend.max_features", "lambda 0: 150 on every board",
+                    "lambda 0.1: slow 60, fast 150", "lambda 1: 60 on every board"],
+          f"lambda scan: the boards split between the two prices, the infeasible setting never taken; got {lines}")
+    r = subprocess.run([sys.executable, SWEEP, "fit", "x.csv", "--estimator", "msckf", "--out", "t.json",
+                        "--scan-lambda", "0.1,x"], capture_output=True, text=True)
+    check(r.returncode == 2 and "--scan-lambda" in r.stderr and "'0.1,x'" in r.stderr,
+          f"a bad --scan-lambda is named; got {r.returncode}: {r.stderr.strip()[-200:]}")
 
 
 def main():

@@ -56,8 +56,8 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
                                 200, 60, true, false});
     p_sigma_ = declare_param({"okvis.keypoint_noise_px", "reprojection noise std at the reference keypoint size",
                               "px", 0.2, 10.0, 1.0, false, false});
-    p_solver_time_ = declare_param({"okvis.solver_time_ms", "time cap of one solve", "ms", 2.0, 1000.0, 100.0,
-                                    false, false});
+    p_solver_time_ = declare_param({"okvis.solver_time_ms", "time cap of one solve (thread CPU time)", "ms", 2.0,
+                                    1000.0, 100.0, false, false});
     p_imu_noise_scale_ = declare_param({"okvis.imu_noise_scale", "factor on the calibrated IMU noise densities",
                                         "", 0.5, 100.0, 4.0, false, false});
     p_area_ = declare_param({"okvis.keyframe_area_ratio", "matched-keypoint hull share below which a keyframe is made",

@@ -2,9 +2,13 @@
 
 #include <ceres/types.h>
 
+#include <ceres/iteration_callback.h>
 #include <ceres/ordered_groups.h>
 
+#include <crvios/core/time/cpu_clock.hpp>
+
 #include <cmath>
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -23,7 +27,9 @@ ceres::Solver::Options make_solver_options(const SolverSettings& settings) {
   }
   ceres::Solver::Options options;
   options.max_num_iterations = settings.max_iterations;
-  options.max_solver_time_in_seconds = settings.max_time_seconds;
+  options.max_solver_time_in_seconds = settings.time_cap == TimeCap::ThreadCpu
+                                           ? settings.max_time_seconds * kWallBackstopFactor
+                                           : settings.max_time_seconds;
   options.minimizer_type = ceres::TRUST_REGION;
   options.trust_region_strategy_type = ceres::DOGLEG;
   options.num_threads = 1;
@@ -45,6 +51,37 @@ ceres::Solver::Options make_solver_options(const SolverSettings& settings) {
       break;
   }
   return options;
+}
+
+namespace {
+
+/// Ends the solve once the calling thread's CPU time since construction
+/// reaches the budget. Ceres calls it at the end of every iteration
+/// (iteration 0 included, after the initial evaluation) on the solving thread.
+class ThreadCpuDeadline final : public ceres::IterationCallback {
+ public:
+  explicit ThreadCpuDeadline(double budget_seconds)
+      : deadline_ns_(core::thread_cpu_ns() + static_cast<int64_t>(budget_seconds * 1e9)) {}
+
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& /*summary*/) override {
+    return core::thread_cpu_ns() >= deadline_ns_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  int64_t deadline_ns_;
+};
+
+}  // namespace
+
+void solve(const SolverSettings& settings, ceres::Solver::Options options, ceres::Problem* problem,
+           ceres::Solver::Summary* summary) {
+  if (settings.time_cap == TimeCap::Wall) {
+    ceres::Solve(options, problem, summary);
+    return;
+  }
+  ThreadCpuDeadline deadline(settings.max_time_seconds);
+  options.callbacks.push_back(&deadline);
+  ceres::Solve(options, problem, summary);
 }
 
 void eliminate_first(const ceres::Problem& problem, const std::vector<double*>& landmarks,

@@ -63,12 +63,14 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     p_sigma_ = declare_param({"vins.feature_noise_px", "reprojection noise std", "px", 0.3, 10.0, 1.5, false, false});
     p_parallax_ = declare_param({"vins.keyframe_parallax_px", "average parallax that makes a keyframe",
                                  "px", 1.0, 100.0, 10.0, false, false});
-    // 100 ms, not VINS-Mono's 40: the cap is wall time, and at 40 ms a loaded machine
-    // cut solves short often enough that two runs of one profile on one render
-    // differed by up to 2.7x in ATE (plugins/vins/README.md). The solve takes
-    // 13 ms median, 19 ms p95 here, so 100 ms is a guard against a stuck solve.
-    p_solver_time_ = declare_param({"vins.solver_time_ms", "time cap of one solve (wall time)", "ms", 5.0, 1000.0, 100.0,
-                                    false, false});
+    // 100 ms, not VINS-Mono's 40: as a wall-time cap, 40 ms cut solves short on a
+    // loaded machine often enough that two runs of one profile on one render
+    // differed by up to 2.7x in ATE (plugins/vins/README.md). The cap now counts
+    // the solving thread's CPU time (optimization/solver_options.hpp), which a
+    // neighbour on the other core still inflates by up to ~40 %; the solve
+    // takes 13 ms median, 19 ms p95 here, so 100 ms guards against a stuck solve.
+    p_solver_time_ = declare_param({"vins.solver_time_ms", "time cap of one solve (thread CPU time)", "ms", 5.0,
+                                    1000.0, 100.0, false, false});
     p_imu_noise_scale_ = declare_param({"vins.imu_noise_scale", "factor on the calibrated IMU white-noise densities",
                                         "", 0.5, 100.0, 20.0, false, false});
     p_estimate_extrinsic_ = declare_param({"vins.estimate_extrinsic", "refine the camera-IMU extrinsic online (1) or hold it (0)",

@@ -1,3 +1,4 @@
+#include <crvios/core/time/cpu_clock.hpp>
 #include <crvios/optimization/pose_manifold.hpp>
 #include <crvios/optimization/reprojection_factors.hpp>
 #include <crvios/optimization/solver_options.hpp>
@@ -7,12 +8,15 @@
 #include <doctest/doctest.h>
 
 #include <Eigen/Core>
+#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 using namespace crvios::optimization;
@@ -23,7 +27,9 @@ TEST_CASE("solver options follow backend.max_iterations and the time cap") {
   settings.max_time_seconds = 0.035;
   const ceres::Solver::Options dense = make_solver_options(settings);
   CHECK(dense.max_num_iterations == 8);
-  CHECK(dense.max_solver_time_in_seconds == doctest::Approx(0.035));
+  // The default cap is the thread's CPU time (solve()); Ceres's wall cap is the backstop.
+  CHECK(settings.time_cap == TimeCap::ThreadCpu);
+  CHECK(dense.max_solver_time_in_seconds == doctest::Approx(0.035 * kWallBackstopFactor));
   CHECK(dense.linear_solver_type == ceres::DENSE_SCHUR);
   CHECK(dense.num_threads == 1);
   CHECK_FALSE(dense.minimizer_progress_to_stdout);
@@ -36,6 +42,9 @@ TEST_CASE("solver options follow backend.max_iterations and the time cap") {
   CHECK(sparse.max_num_iterations == 1);
   CHECK(sparse.linear_solver_type == ceres::SPARSE_NORMAL_CHOLESKY);
   CHECK(sparse.IsValid(&why));
+
+  settings.time_cap = TimeCap::Wall;
+  CHECK(make_solver_options(settings).max_solver_time_in_seconds == doctest::Approx(0.035));
 }
 
 TEST_CASE("solver options refuse an iteration count below 1 or a bad time cap") {
@@ -47,6 +56,87 @@ TEST_CASE("solver options refuse an iteration count below 1 or a bad time cap") 
   CHECK_THROWS_AS(make_solver_options(settings), std::invalid_argument);
   settings.max_time_seconds = NAN;
   CHECK_THROWS_AS(make_solver_options(settings), std::invalid_argument);
+}
+
+namespace {
+
+/// Rosenbrock's function as two residuals, 10 (y - x^2) and 1 - x; from
+/// (-1.2, 1) a trust-region method needs far more than a few iterations.
+/// Each evaluation first waits: sleeping (wall time, no CPU) or spinning
+/// (CPU time), so that the two caps can be told apart.
+class SlowRosenbrock final : public ceres::SizedCostFunction<2, 2> {
+ public:
+  enum class Wait { Sleep, Spin };
+  SlowRosenbrock(Wait wait, std::chrono::microseconds duration) : wait_(wait), duration_(duration) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (wait_ == Wait::Sleep) {
+      std::this_thread::sleep_for(duration_);
+    } else {
+      const int64_t until = crvios::core::thread_cpu_ns() + static_cast<int64_t>(duration_.count()) * 1000;
+      while (crvios::core::thread_cpu_ns() < until) {
+      }
+    }
+    const double x = parameters[0][0], y = parameters[0][1];
+    residuals[0] = 10.0 * (y - x * x);
+    residuals[1] = 1.0 - x;
+    if (jacobians && jacobians[0]) {
+      jacobians[0][0] = -20.0 * x;
+      jacobians[0][1] = 10.0;
+      jacobians[0][2] = -1.0;
+      jacobians[0][3] = 0.0;
+    }
+    return true;
+  }
+
+ private:
+  Wait wait_;
+  std::chrono::microseconds duration_;
+};
+
+ceres::Solver::Summary solve_rosenbrock(SlowRosenbrock::Wait wait, TimeCap cap, double cap_seconds, int iterations) {
+  double xy[2] = {-1.2, 1.0};
+  ceres::Problem problem;
+  problem.AddResidualBlock(new SlowRosenbrock(wait, std::chrono::microseconds(2000)), nullptr, xy);
+  SolverSettings settings;
+  settings.max_iterations = iterations;
+  settings.max_time_seconds = cap_seconds;
+  settings.time_cap = cap;
+  ceres::Solver::Options options = make_solver_options(settings);
+  options.function_tolerance = 0.0;
+  options.gradient_tolerance = 0.0;
+  options.parameter_tolerance = 0.0;
+  ceres::Solver::Summary summary;
+  solve(settings, options, &problem, &summary);
+  return summary;
+}
+
+}  // namespace
+
+TEST_CASE("solve: the CPU-time cap ignores time the thread does not run, and stops a solve that spends CPU") {
+  using Wait = SlowRosenbrock::Wait;
+  // 12 iterations of >= 2 ms sleep each: > 24 ms wall, almost no CPU.
+  const ceres::Solver::Summary asleep_cpu = solve_rosenbrock(Wait::Sleep, TimeCap::ThreadCpu, 0.010, 12);
+  const ceres::Solver::Summary asleep_wall = solve_rosenbrock(Wait::Sleep, TimeCap::Wall, 0.010, 12);
+  // Spinning, 2 ms of CPU per evaluation: a 10 ms CPU cap ends it after a few iterations.
+  const int64_t before = crvios::core::thread_cpu_ns();
+  const ceres::Solver::Summary spinning = solve_rosenbrock(Wait::Spin, TimeCap::ThreadCpu, 0.010, 200);
+  const double spent_s = static_cast<double>(crvios::core::thread_cpu_ns() - before) * 1e-9;
+  std::printf("solve caps: asleep, CPU cap %zu iterations (%s), wall cap %zu (%s); spinning, CPU cap %zu "
+              "iterations in %.1f ms of CPU (%s)\n",
+              asleep_cpu.iterations.size() - 1, ceres::TerminationTypeToString(asleep_cpu.termination_type),
+              asleep_wall.iterations.size() - 1, ceres::TerminationTypeToString(asleep_wall.termination_type),
+              spinning.iterations.size() - 1, spent_s * 1e3,
+              ceres::TerminationTypeToString(spinning.termination_type));
+  CHECK(asleep_cpu.iterations.size() == 13);  // iteration 0 (the start) + 12
+  CHECK(asleep_cpu.termination_type == ceres::NO_CONVERGENCE);
+  CHECK(asleep_wall.iterations.size() < 13);
+  CHECK(spinning.termination_type == ceres::USER_SUCCESS);
+  CHECK(spinning.IsSolutionUsable());
+  CHECK(spinning.iterations.size() < 20);
+  // Checked between iterations: at most one iteration (a few evaluations of 2 ms) past the cap.
+  CHECK(spent_s >= 0.010);
+  CHECK(spent_s < 0.010 + 0.025);
 }
 
 namespace {

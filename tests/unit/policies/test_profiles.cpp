@@ -1,6 +1,6 @@
-// The CRVIOS profiles name region_init's msckf-fitted table (fitted from a
-// sweep of msckf itself, policies/README.md) and carry valid parameters for
-// the two online policies.
+// The CRVIOS profiles name region_init's tables fitted from sweeps of the
+// estimators themselves (msckf-fitted, vins-fitted; policies/README.md) and
+// carry valid parameters for the two online policies.
 #include <doctest/doctest.h>
 
 #include <fstream>
@@ -34,26 +34,34 @@ std::unique_ptr<P> from_section(const nlohmann::json& section) {
   return p;
 }
 
+/// The profile's three policies started in order on `e`; their start
+/// decisions are left in `region_start`.
+void start_chain(const std::string& name, const char* table, const test::Estimator& e, test::Decision& region_start) {
+  const auto j = profile(name);
+  REQUIRE(j["policies"].size() == 3);
+  CHECK(j["policies"][0]["plugin"] == "region_init");
+  CHECK(j["policies"][1]["plugin"] == "agility_dropper");
+  CHECK(j["policies"][2]["plugin"] == "delta_thresholds");
+  CHECK(j["policies"][0]["config"] == nlohmann::json{{"table", table}});  // by name, no inline copy
+  auto region = from_section<crvios::policies::RegionInit>(j["policies"][0]);
+  auto agility = from_section<crvios::policies::AgilityDropper>(j["policies"][1]);
+  auto delta = from_section<crvios::policies::DeltaThresholds>(j["policies"][2]);
+  test::Decision b, c;
+  const crvios_policy_context ctx = e.context();
+  REQUIRE(region->on_start(ctx, region_start.d) == CRVIOS_OK);
+  REQUIRE(agility->on_start(ctx, b.d) == CRVIOS_OK);
+  REQUIRE(delta->on_start(ctx, c.d) == CRVIOS_OK);
+}
+
 }  // namespace
 
 TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in order; i3 initial values") {
   for (const char* name : {"msckf-crvios.json", "msckf-crvios-i3.json", "msckf-crvios-rpi4.json",
                            "msckf-crvios-stress.json"}) {
-    const auto j = profile(name);
-    REQUIRE(j["policies"].size() == 3);
-    CHECK(j["policies"][0]["plugin"] == "region_init");
-    CHECK(j["policies"][1]["plugin"] == "agility_dropper");
-    CHECK(j["policies"][2]["plugin"] == "delta_thresholds");
-    CHECK(j["policies"][0]["config"] == nlohmann::json{{"table", "msckf-fitted"}});  // by name, no inline copy
-    auto region = from_section<crvios::policies::RegionInit>(j["policies"][0]);
-    auto agility = from_section<crvios::policies::AgilityDropper>(j["policies"][1]);
-    auto delta = from_section<crvios::policies::DeltaThresholds>(j["policies"][2]);
-    test::Estimator e;  // 2 x 1.7 GHz
-    test::Decision a, b, c;
-    const crvios_policy_context ctx = e.context();
-    REQUIRE(region->on_start(ctx, a.d) == CRVIOS_OK);
-    REQUIRE(agility->on_start(ctx, b.d) == CRVIOS_OK);
-    REQUIRE(delta->on_start(ctx, c.d) == CRVIOS_OK);
+    CAPTURE(name);
+    test::Estimator e;  // msckf, 2 x 1.7 GHz
+    test::Decision a;
+    start_chain(name, "msckf-fitted", e, a);
     double phi = 0, rows = 0, cols = 0, lambda = 0;
     CHECK(a.has_change("frontend.max_features", &phi));
     CHECK(a.has_change("frontend.grid_rows", &rows));
@@ -67,6 +75,28 @@ TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in or
     CHECK(cols == 4);
     CHECK(lambda == 3);
   }
-  for (const char* name : {"msckf-baseline-i3.json", "msckf-baseline-rpi4.json", "msckf-baseline-stress.json"})
+  for (const char* name :
+       {"vins-crvios.json", "vins-crvios-i3.json", "vins-crvios-rpi4.json", "vins-crvios-stress.json"}) {
+    CAPTURE(name);
+    test::Estimator e;  // 2 x 1.7 GHz
+    e.id = "vins";
+    e.params = {test::param("frontend.max_features", 20, 400, 150, true, true),
+                test::param("backend.window_size", 4, 20, 10, true, false),
+                test::param("backend.max_iterations", 1, 20, 8, true, false)};
+    e.reset_values();
+    test::Decision a;
+    start_chain(name, "vins-fitted", e, a);
+    double phi = 0, window = 0, lambda = 0;
+    CHECK(a.has_change("frontend.max_features", &phi));
+    CHECK(a.has_change("backend.window_size", &window));
+    CHECK(a.has_change("backend.max_iterations", &lambda));
+    // vins-fitted's R2 choice, the same on every board of its sweep (the
+    // paper's VINS-Mono table gives Phi 90, W 8, Lambda 4 at 1.7 GHz).
+    CHECK(phi == 60);
+    CHECK(window == 6);
+    CHECK(lambda == 4);
+  }
+  for (const char* name : {"msckf-baseline-i3.json", "msckf-baseline-rpi4.json", "msckf-baseline-stress.json",
+                           "vins-baseline-i3.json", "vins-baseline-rpi4.json", "vins-baseline-stress.json"})
     CHECK(profile(name)["policies"].empty());
 }

@@ -79,7 +79,7 @@ SolveResult solve_window(Window& w, Rig& rig, const SolveSettings& s) {
   ceres::Solver::Options options = optimization::make_solver_options(settings);
   optimization::eliminate_first(problem, points, options);
   ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  optimization::solve(settings, options, &problem, &summary);
   rig.sync();
   out.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
   out.usable = summary.IsSolutionUsable();

@@ -84,7 +84,7 @@ SolveResult WindowProblem::solve(std::vector<Slot>& slots, int count, Prior* pri
   settings.max_time_seconds = settings_.max_solver_time_s;
   const ceres::Solver::Options options = optimization::make_solver_options(settings);
   ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  optimization::solve(settings, options, &problem, &summary);
 
   SolveResult out;
   out.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);

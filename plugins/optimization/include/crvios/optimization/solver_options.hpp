@@ -2,10 +2,19 @@
 //
 // backend.max_iterations (CRVIOS_PARAM_BACKEND_MAX_ITERATIONS, the paper's
 // Lambda) bounds the trust-region iterations (max_num_iterations); the time
-// cap bounds the wall time of one Solve (max_solver_time_in_seconds), which
-// is what keeps a frame's back-end inside its budget when the iterations are
-// slow. Ceres checks the time between iterations, so one iteration may run
-// past the cap.
+// cap bounds the time of one Solve, which is what keeps a frame's back-end
+// inside its budget when the iterations are slow. The cap is checked between
+// iterations, so one iteration may run past it.
+//
+// Time cap clock. Ceres's own cap (max_solver_time_in_seconds) is wall time,
+// as VINS-Mono's 40 ms: on a loaded machine the thread is preempted, fewer
+// iterations fit, and the estimate depends on what else ran (two runs of one
+// profile on one input differed by up to 2.7x in ATE at 40 ms beside other
+// jobs). The default, TimeCap::ThreadCpu, counts the solving thread's CPU
+// time instead (an IterationCallback installed by solve()), which is the
+// cost the resource monitor and the emulated boards account; the wall cap is
+// then kept as a backstop at kWallBackstopFactor times the cap, so that a
+// starved thread still returns. TimeCap::Wall is Ceres's behaviour.
 //
 // Linear solver:
 //  - DenseSchur (default): for windows with landmark blocks (inverse depths
@@ -32,15 +41,35 @@ namespace crvios::optimization {
 
 enum class LinearSolver { DenseSchur, SparseNormalCholesky };
 
+/// Which clock the time cap of one solve is measured on (see the top).
+enum class TimeCap { ThreadCpu, Wall };
+
+/// With TimeCap::ThreadCpu, the wall-time backstop as a multiple of the cap.
+inline constexpr double kWallBackstopFactor = 10.0;
+
 struct SolverSettings {
   int max_iterations = 8;        ///< backend.max_iterations, >= 1
   double max_time_seconds = 0.04;  ///< > 0, finite
+  TimeCap time_cap = TimeCap::ThreadCpu;
   LinearSolver linear_solver = LinearSolver::DenseSchur;
 };
 
 /// Throws std::invalid_argument (naming the value) on max_iterations < 1, a
 /// non-positive or non-finite time cap, or an unavailable sparse backend.
+/// With TimeCap::ThreadCpu the options carry only the wall backstop: run
+/// them through solve(), which adds the CPU-time cap.
 ceres::Solver::Options make_solver_options(const SolverSettings& settings);
+
+/// ceres::Solve(options, problem, summary) under the settings' time cap.
+/// With TimeCap::ThreadCpu, the solve stops after the first iteration at
+/// whose end the calling thread has spent max_time_seconds of CPU time since
+/// this call (summary->termination_type USER_SUCCESS, the solution usable);
+/// the options' own callbacks run first, and the options are not modified
+/// (taken by value). Requires num_threads == 1 (as make_solver_options sets):
+/// other threads' CPU time would not be counted. Preconditions: problem and
+/// summary not null.
+void solve(const SolverSettings& settings, ceres::Solver::Options options, ceres::Problem* problem,
+           ceres::Solver::Summary* summary);
 
 /// Makes the Schur solvers eliminate exactly `landmarks` (each a parameter
 /// block of `problem`, all of one size) and keep every other block of the

@@ -58,7 +58,7 @@ namespace crvios::vins {
 struct WindowOptions {
   int window_size = 10;              ///< W keyframes (backend.window_size), >= 4
   int max_iterations = 8;            ///< Lambda (backend.max_iterations), online
-  double max_solver_time_s = 0.1;    ///< wall-time cap of one solve, seconds (VINS-Mono: 0.04)
+  double max_solver_time_s = 0.1;    ///< thread-CPU-time cap of one solve, seconds (VINS-Mono: 0.04 wall)
   /// Average parallax (normalized units) that makes the second newest frame
   /// a keyframe; VINS-Mono's 10 px at its virtual focal length 460.
   double keyframe_parallax = 10.0 / 460.0;

@@ -52,6 +52,11 @@ nlohmann::json to_json(const ClipStats& s) {
                    {"intensity_mean", s.mean},   {"intensity_std", s.std_dev},     {"noise_sigma", s.noise},
                    {"laplacian_var", s.sharpness}, {"gradient_energy", s.gradient}, {"klt_survival", s.klt_survival}};
   if (s.stereo_match) j["stereo_match"] = *s.stereo_match;
+  j["fast_band_share"] = s.fast_band_share;
+  if (!s.stereo_band_share.empty()) {
+    j["stereo_band_share"] = s.stereo_band_share;
+    j["stereo_band_match"] = s.stereo_band_match;
+  }
   if (s.imu) {
     auto axes = [](const std::vector<Eigen::Vector3d>& v) {
       nlohmann::json a = nlohmann::json::array();
@@ -123,9 +128,12 @@ ClipStats measure_clip(const Clip& clip, const StatOptions& o) {
     geometry = stereo_geometry(clip.calibration);
   s.frames = clip.cam0.size();
   std::vector<double> corners, cover, mean, sd, noise, sharp, grad, stereo;
+  std::vector<double> fast_bands(kRowBands, 0.0);
+  BandCounts stereo_bands;
   for (size_t k = 0; k < clip.cam0.size(); ++k) {
     const cv::Mat& img = clip.cam0[k];
     const std::vector<cv::Point2f> pts = fast_corners(img, o);
+    for (const auto& p : pts) fast_bands[static_cast<size_t>(row_band(p.y, img.rows))] += 1;
     corners.push_back(static_cast<double>(pts.size()));
     cover.push_back(grid_coverage(pts, img.size(), o));
     double m = 0, d = 0;
@@ -135,9 +143,27 @@ ClipStats measure_clip(const Clip& clip, const StatOptions& o) {
     noise.push_back(noise_sigma(img));
     sharp.push_back(laplacian_variance(img));
     grad.push_back(gradient_energy(img));
-    if (k < clip.cam1.size())
-      stereo.push_back(stereo_match_rate(img, clip.cam1[k], o, geometry ? &*geometry : nullptr));
+    if (k < clip.cam1.size()) {
+      const BandCounts b = stereo_match_bands(img, clip.cam1[k], o, geometry ? &*geometry : nullptr);
+      double corners_in_pair = 0, matched_in_pair = 0;
+      for (int band = 0; band < kRowBands; ++band) {
+        corners_in_pair += b.counts[band], matched_in_pair += b.matched[band];
+        stereo_bands.counts[band] += b.counts[band];
+        stereo_bands.matched[band] += b.matched[band];
+      }
+      if (corners_in_pair > 0) stereo.push_back(matched_in_pair / corners_in_pair);
+    }
   }
+  double fast_total = 0, stereo_total = 0;
+  for (int band = 0; band < kRowBands; ++band) fast_total += fast_bands[static_cast<size_t>(band)], stereo_total += stereo_bands.counts[band];
+  for (double& v : fast_bands) v = fast_total > 0 ? v / fast_total : std::nan("");
+  s.fast_band_share = fast_bands;
+  if (stereo_total > 0)
+    for (int band = 0; band < kRowBands; ++band) {
+      s.stereo_band_share.push_back(stereo_bands.counts[band] / stereo_total);
+      s.stereo_band_match.push_back(stereo_bands.counts[band] > 0 ? stereo_bands.matched[band] / stereo_bands.counts[band]
+                                                                  : std::nan(""));
+    }
   s.fast_corners = mean_of(corners);
   s.grid_coverage = mean_of(cover);
   s.mean = mean_of(mean);
@@ -198,9 +224,36 @@ void print_table(std::ostream& os, const CompareResult& r) {
   os << line << "frames compared: " << r.common_frames << "\n";
   row("FAST corners / frame", r.real.fast_corners, r.sim.fast_corners, 0.25, false);
   row("grid cells with a corner", r.real.grid_coverage, r.sim.grid_coverage, 0.25, false);
+  auto lower_half = [](const std::vector<double>& share) {
+    double v = 0;
+    for (size_t b = share.size() / 2; b < share.size(); ++b) v += share[b];
+    return v;
+  };
+  row("FAST corners in lower half", lower_half(r.real.fast_band_share), lower_half(r.sim.fast_band_share), 0.25, false);
   const char* klt[3] = {"KLT survival 1 frame", "KLT survival 5 frames", "KLT survival 10 frames"};
   for (size_t h = 0; h < 3 && h < r.real.klt_survival.size(); ++h) row(klt[h], r.real.klt_survival[h], r.sim.klt_survival[h], 0.25, false);
   if (r.real.stereo_match && r.sim.stereo_match) row("stereo match rate", *r.real.stereo_match, *r.sim.stereo_match, 0.25, false);
+  if (!r.real.stereo_band_share.empty() && !r.sim.stereo_band_share.empty()) {
+    // Where the stereo matches fail (not a bound: it says why the rate differs).
+    for (size_t b = 0; b < r.real.stereo_band_share.size(); ++b) {
+      const int rows0 = static_cast<int>(b) * 100 / kRowBands, rows1 = static_cast<int>(b + 1) * 100 / kRowBands;
+      std::snprintf(line, sizeof line, "  rows %2d-%3d %%: corners %5.3f / %5.3f, matched %5.3f / %5.3f (real / sim)\n", rows0,
+                    rows1, r.real.stereo_band_share[b], r.sim.stereo_band_share[b], r.real.stereo_band_match[b],
+                    r.sim.stereo_band_match[b]);
+      os << line;
+    }
+    // Without the bottom band, where a camera on a MAV at rest may see what it
+    // stands on (V1_01_micro's cam1 does).
+    auto upper = [](const ClipStats& c) {
+      double share = 0, matched = 0;
+      for (size_t b = 0; b + 1 < c.stereo_band_share.size(); ++b)
+        share += c.stereo_band_share[b], matched += c.stereo_band_share[b] * c.stereo_band_match[b];
+      return share > 0 ? matched / share : std::nan("");
+    };
+    std::snprintf(line, sizeof line, "%-28s %12.4g %12.4g %8.3f  (diagnostic, no bound)\n", "  stereo match, rows 0-75 %",
+                  upper(r.real), upper(r.sim), upper(r.sim) / upper(r.real));
+    os << line;
+  }
   row("intensity mean", r.real.mean, r.sim.mean, 0.25, false);
   row("intensity std", r.real.std_dev, r.sim.std_dev, 0.25, false);
   row("noise sigma (DN)", r.real.noise, r.sim.noise, 0.25, false);

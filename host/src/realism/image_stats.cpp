@@ -120,10 +120,15 @@ std::vector<double> klt_survival(const std::vector<cv::Mat>& frames, const std::
   return sum;
 }
 
-double stereo_match_rate(const cv::Mat& left, const cv::Mat& right, const StatOptions& o,
-                         const StereoGeometry* geometry) {
+int row_band(float y, int rows) {
+  return std::clamp(static_cast<int>(y * static_cast<float>(kRowBands) / static_cast<float>(rows)), 0, kRowBands - 1);
+}
+
+BandCounts stereo_match_bands(const cv::Mat& left, const cv::Mat& right, const StatOptions& o,
+                              const StereoGeometry* geometry) {
+  BandCounts bands;
   const std::vector<cv::Point2f> pts = good_corners(left, o);
-  if (pts.empty()) return std::nan("");
+  if (pts.empty()) return bands;
   std::vector<cv::Point2f> to;
   std::vector<uchar> ok(pts.size(), 1);
   track(left, right, pts, to, ok, o);
@@ -132,18 +137,29 @@ double stereo_match_rate(const cv::Mat& left, const cv::Mat& right, const StatOp
     cv::undistortPoints(pts, n0, geometry->K0, geometry->D0);
     cv::undistortPoints(to, n1, geometry->K1, geometry->D1);
   }
-  size_t matched = 0;
   for (size_t k = 0; k < pts.size(); ++k) {
+    const int band = row_band(pts[k].y, left.rows);
+    bands.counts[band] += 1;
     if (!ok[k]) continue;
+    bool match = false;
     if (geometry) {
       const cv::Vec3d line = geometry->E * cv::Vec3d(n0[k].x, n0[k].y, 1.0);
       const double d = std::abs(line[0] * n1[k].x + line[1] * n1[k].y + line[2]) / std::hypot(line[0], line[1]);
-      if (d * geometry->K1(0, 0) <= 2.0) ++matched;
-    } else if (std::abs(to[k].y - pts[k].y) <= 3.0f) {
-      ++matched;
+      match = d * geometry->K1(0, 0) <= 2.0;
+    } else {
+      match = std::abs(to[k].y - pts[k].y) <= 3.0f;
     }
+    if (match) bands.matched[band] += 1;
   }
-  return static_cast<double>(matched) / static_cast<double>(pts.size());
+  return bands;
+}
+
+double stereo_match_rate(const cv::Mat& left, const cv::Mat& right, const StatOptions& o,
+                         const StereoGeometry* geometry) {
+  const BandCounts b = stereo_match_bands(left, right, o, geometry);
+  double n = 0, m = 0;
+  for (int k = 0; k < kRowBands; ++k) n += b.counts[k], m += b.matched[k];
+  return n > 0 ? m / n : std::nan("");
 }
 
 }  // namespace crvios::realism

@@ -125,3 +125,24 @@ TEST_CASE("stereo match rate: a shifted copy matches, an unrelated image does no
   const cv::Mat other = squares(240, 320, {{10, 200}, {290, 10}}, 24);
   CHECK(stereo_match_rate(left, other, o) < 0.2);
 }
+
+TEST_CASE("stereo match by row band: an occluded bottom quarter loses its matches, the rest keeps them") {
+  // Squares in every quarter of the rows (240 rows: bands of 60).
+  const cv::Mat left = squares(240, 320, {{60, 15}, {200, 20}, {90, 75}, {230, 80}, {50, 122}, {190, 125}, {80, 205}, {220, 208}}, 24);
+  cv::Mat right;
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, -10, 0, 1, 0);
+  cv::warpAffine(left, right, shift, left.size(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(40));
+  right(cv::Rect(0, 195, 320, 45)).setTo(cv::Scalar(40));  // hidden: something plain near the lens
+  StatOptions o;
+  const BandCounts b = stereo_match_bands(left, right, o);
+  for (int k = 0; k < kRowBands; ++k) REQUIRE(b.counts[k] > 0);
+  for (int k = 0; k < 3; ++k) CHECK_MESSAGE(b.matched[k] / b.counts[k] > 0.9, "band " << k << ": " << b.matched[k] << " of " << b.counts[k]);
+  CHECK(b.matched[3] / b.counts[3] < 0.2);
+  double n = 0, m = 0;
+  for (int k = 0; k < kRowBands; ++k) n += b.counts[k], m += b.matched[k];
+  CHECK(stereo_match_rate(left, right, o) == doctest::Approx(m / n));
+  CHECK(row_band(0.0f, 240) == 0);
+  CHECK(row_band(59.9f, 240) == 0);
+  CHECK(row_band(60.0f, 240) == 1);
+  CHECK(row_band(239.9f, 240) == 3);
+}

@@ -21,6 +21,11 @@ struct ClipStats {
   double mean = 0, std_dev = 0, noise = 0, sharpness = 0, gradient = 0;
   std::vector<double> klt_survival;        ///< after 1, 5, 10 frames
   std::optional<double> stereo_match;      ///< mean over stereo pairs
+  /// Share of all FAST corners (pooled over frames) in each row band, top first.
+  std::vector<double> fast_band_share;
+  /// Stereo, pooled over pairs, per row band: share of the left corners, and
+  /// the fraction of those matched.
+  std::vector<double> stereo_band_share, stereo_band_match;
   std::optional<ImuBandPowers> imu;
 };
 

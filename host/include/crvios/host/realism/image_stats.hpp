@@ -52,4 +52,17 @@ struct StereoGeometry {
 double stereo_match_rate(const cv::Mat& left, const cv::Mat& right, const StatOptions& o,
                          const StereoGeometry* geometry = nullptr);
 
+/// Image rows in kRowBands equal horizontal bands, top first: where in the
+/// image the corners lie (the real rooms' floor carries most of them) and
+/// where stereo matching fails.
+constexpr int kRowBands = 4;
+struct BandCounts {
+  double counts[kRowBands] = {0, 0, 0, 0};
+  double matched[kRowBands] = {0, 0, 0, 0};  ///< stereo: of counts, those matched
+};
+int row_band(float y, int rows);
+/// The stereo match of stereo_match_rate, counted per row band of the left corner.
+BandCounts stereo_match_bands(const cv::Mat& left, const cv::Mat& right, const StatOptions& o,
+                              const StereoGeometry* geometry = nullptr);
+
 }  // namespace crvios::realism

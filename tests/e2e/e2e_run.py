@@ -92,6 +92,10 @@ def case_run_default(env):
                 "cpu_usage_percent", "estimator", "profile", "parameters_final"]:
         check(key in s, "summary.json has " + key)
     check(s["complete"] is True, "summary.json complete")
+    host_cpu = s.get("host_cpu", {})
+    check(host_cpu.get("processors", 0) >= 1 and "model_name" in host_cpu,
+          "summary.json names the CPU that measured the times (%s)" % host_cpu)
+    check("virtual_scale" not in host_cpu, "no virtual scale outside resources mode virtual")
     check(s["frames_total"] == 95, "95 frames of V1_01_micro played (%d)" % s["frames_total"])
     check(s["frames_processed"] + s["frames_dropped_policy"] + s["frames_lost_lag"] + s["frames_failed"]
           == s["frames_total"], "frame counts add up")

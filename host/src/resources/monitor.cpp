@@ -190,6 +190,7 @@ class VirtualMonitor : public MonitorBase {
  public:
   explicit VirtualMonitor(const ResourceSettings& s) : MonitorBase(s) {
     const double reference = s.reference_freq_ghz.value_or(measured_.freq_max_ghz);
+    reference_ghz_ = reference;
     if (reference > 0 && spec_.freq_max_ghz > 0) {
       scale_ = reference / (spec_.freq_max_ghz * s.relative_ipc);
     } else {
@@ -198,6 +199,8 @@ class VirtualMonitor : public MonitorBase {
     }
   }
   double scale() const { return scale_; }
+  std::optional<double> virtual_scale() const override { return scale_; }
+  std::optional<double> virtual_reference_ghz() const override { return reference_ghz_; }
 
   int64_t emulated_frame_wall_ns(int64_t frame_cpu_ns) const override {
     const double others = std::clamp(others_load(last_t_s()), 0.0, 95.0);
@@ -235,6 +238,7 @@ class VirtualMonitor : public MonitorBase {
   }
 
   double scale_ = 1.0;
+  double reference_ghz_ = 0.0;
   int64_t cpu_ns_ = 0;
   double others_integral_ = 0;  ///< percent x seconds since the last sample
   double prev_t_s_ = 0;

@@ -63,7 +63,11 @@ CpuInfo parse_cpuinfo(const std::string& text) {
     if (key == "processor") {
       ++info.processors;
     } else if (key == "model name") {
+      if (info.model_name.empty()) info.model_name = value;
       if (const auto g = model_clock_ghz(value)) info.model_ghz = std::max(info.model_ghz.value_or(0.0), *g);
+    } else if (key == "cpu family" || key == "model") {
+      std::optional<int>& field = key == "model" ? info.model : info.family;
+      if (const auto v = to_number(value); !field && v && *v >= 0 && *v < 1e6) field = static_cast<int>(*v);
     } else if (key == "cpu MHz") {
       if (const auto m = to_number(value); m && *m > 0) info.max_cpu_mhz = std::max(info.max_cpu_mhz.value_or(0.0), *m);
     }
@@ -116,10 +120,12 @@ std::optional<double> read_khz_file_as_ghz(const std::string& path) {
   return *v * 1e-6;
 }
 
+CpuInfo read_cpuinfo() { return parse_cpuinfo(read_text_file("/proc/cpuinfo")); }
+
 crvios_cpu_spec measure_cpu_spec() {
   crvios_cpu_spec spec{};
   spec.struct_size = sizeof spec;
-  const CpuInfo info = parse_cpuinfo(read_text_file("/proc/cpuinfo"));
+  const CpuInfo info = read_cpuinfo();
   const long online = sysconf(_SC_NPROCESSORS_ONLN);
   spec.cores = info.processors > 0 ? info.processors : static_cast<uint32_t>(std::max(1L, online));
 

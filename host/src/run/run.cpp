@@ -9,6 +9,7 @@
 #include "crvios/host/eval/ate.hpp"
 #include "crvios/host/eval/trajectory.hpp"
 #include "crvios/host/resources/monitor.hpp"
+#include "crvios/host/resources/procfs.hpp"
 #include "crvios/host/run/player_setup.hpp"
 #include "crvios/host/run/profile_plugins.hpp"
 #include "crvios/host/run/progress.hpp"
@@ -222,6 +223,17 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["estimator_isolation"] = profile.isolation.mode == profile::Isolation::Process ? "process" : "in_process";
   const bool virtual_clock = plays_virtual_clock(profile);
   if (profile.player.mode == profile::PlayerMode::Realtime) summary["player_clock"] = virtual_clock ? "virtual" : "wall";
+  {
+    // Which CPU measured the thread CPU times: they compare only on the same one.
+    const resources::CpuInfo cpu = resources::read_cpuinfo();
+    json host_cpu{{"model_name", cpu.model_name}, {"processors", cpu.processors}};
+    if (cpu.family) host_cpu["family"] = *cpu.family;
+    if (cpu.model) host_cpu["model"] = *cpu.model;
+    if (cpu.max_cpu_mhz) host_cpu["cpu_mhz"] = *cpu.max_cpu_mhz;
+    if (const auto scale = monitor->virtual_scale()) host_cpu["virtual_scale"] = *scale;
+    if (const auto ref = monitor->virtual_reference_ghz()) host_cpu["virtual_reference_ghz"] = *ref;
+    summary["host_cpu"] = host_cpu;
+  }
 
   RunLog log(result.out_dir);
   for (const auto& w : data.warnings()) log.on_message("dataset: " + w);

@@ -138,6 +138,13 @@ TEST_CASE("virtual monitor: a window covering part of a sample's interval counts
   CHECK(chi[3] == doctest::Approx(20.0 + 40.0));  // [2, 3]: until 2.5
   CHECK(chi[4] == doctest::Approx(20.0));
   CHECK(m->emulated_frame_wall_ns(5000000) == 10000000);
+  REQUIRE(m->virtual_scale());
+  CHECK(*m->virtual_scale() == doctest::Approx(2.0));
+  REQUIRE(m->virtual_reference_ghz());
+  CHECK(*m->virtual_reference_ghz() == doctest::Approx(1.0));
+  ResourceSettings scripted;
+  scripted.mode = Mode::Scripted;
+  CHECK_FALSE(ResourceMonitor::create(scripted)->virtual_scale());
 }
 
 TEST_CASE("virtual monitor: deterministic for the same inputs") {

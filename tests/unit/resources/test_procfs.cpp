@@ -28,6 +28,23 @@ TEST_CASE("cpuinfo: processors, model clock, cpu MHz") {
   CHECK_FALSE(parse_cpuinfo("model name : Weird CPU @ fast\n").model_ghz);
 }
 
+TEST_CASE("cpuinfo: the first processor's model name, family and model") {
+  const CpuInfo i = parse_cpuinfo(
+      "processor\t: 0\nvendor_id\t: AuthenticAMD\ncpu family\t: 23\nmodel\t\t: 49\nmodel name\t: AMD EPYC\n"
+      "processor\t: 1\ncpu family\t: 25\nmodel\t\t: 1\nmodel name\t: Other\n");
+  CHECK(i.model_name == "AMD EPYC");
+  REQUIRE(i.family);
+  CHECK(*i.family == 23);
+  REQUIRE(i.model);
+  CHECK(*i.model == 49);
+  // An ARM board: neither.
+  const CpuInfo arm = parse_cpuinfo("processor : 0\nBogoMIPS : 108.00\nCPU part : 0xd08\n");
+  CHECK(arm.model_name.empty());
+  CHECK_FALSE(arm.family);
+  CHECK_FALSE(arm.model);
+  CHECK_FALSE(parse_cpuinfo("cpu family : many\n").family);
+}
+
 TEST_CASE("/proc/stat: per-core lines and usage between two readings") {
   const std::string a =
       "cpu  300 0 100 1000 20 0 5 0 0 0\ncpu0 100 0 50 500 10 0 0 0 0 0\ncpu1 200 0 50 500 10 0 5 0 0 0\nintr 1 2 3\n";

@@ -55,6 +55,12 @@ class ResourceMonitor {
   /// board, not as on this faster machine. Other modes: frame_cpu_ns (the
   /// real machine is its own timing).
   virtual int64_t emulated_frame_wall_ns(int64_t frame_cpu_ns) const { return frame_cpu_ns; }
+
+  /// Mode virtual: the factor from this machine's estimator CPU time to the
+  /// emulated board's, reference clock / (emulated nu_max x relative_ipc),
+  /// and the reference clock (GHz) it used. nullopt in the other modes.
+  virtual std::optional<double> virtual_scale() const { return std::nullopt; }
+  virtual std::optional<double> virtual_reference_ghz() const { return std::nullopt; }
 };
 
 }  // namespace crvios::resources

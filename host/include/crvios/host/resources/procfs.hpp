@@ -17,6 +17,11 @@ struct CpuInfo {
   uint32_t processors = 0;               ///< "processor" entries
   std::optional<double> model_ghz;       ///< "model name ... @ 2.40GHz" (nominal clock), highest seen
   std::optional<double> max_cpu_mhz;     ///< highest "cpu MHz" (current clock; a VM reports its nominal one)
+  /// The first processor's identity ("model name", x86 "cpu family" and
+  /// "model"): a VM can move to another host CPU between runs, and thread
+  /// CPU times are only comparable on the same one.
+  std::string model_name;
+  std::optional<int> family, model;
 };
 CpuInfo parse_cpuinfo(const std::string& text);
 
@@ -40,6 +45,8 @@ std::optional<double> read_khz_file_as_ghz(const std::string& path);
 /// without cpufreq (many VMs) nu_max from the model name's "@ x GHz", else
 /// from the highest "cpu MHz", and nu_min = nu_max (unknown).
 crvios_cpu_spec measure_cpu_spec();
+/// parse_cpuinfo of this machine's /proc/cpuinfo.
+CpuInfo read_cpuinfo();
 /// `measured` with the profile's overrides applied.
 crvios_cpu_spec apply_override(crvios_cpu_spec measured, const CpuOverride& o);
 

@@ -34,7 +34,13 @@ def seeds_of(text):
     out = []
     for part in text.split(','):
         lo, _, hi = part.partition('-')
-        out.extend(range(int(lo), int(hi or lo) + 1))
+        try:
+            first, last = int(lo), int(hi or lo)
+        except ValueError:
+            sys.exit(f'realism_seeds: --seeds {text}: expected seeds as N, N-M or a comma list of them (e.g. 1-5)')
+        if first < 0 or last < first:
+            sys.exit(f'realism_seeds: --seeds {text}: expected non-negative seeds, N-M with N <= M')
+        out.extend(range(first, last + 1))
     return out
 
 
@@ -112,6 +118,9 @@ def main():
         if not os.path.isdir(os.path.join(args.euroc, folder)):
             sys.exit(f'realism_seeds: {os.path.join(args.euroc, folder)}: not a folder (--euroc)')
     seeds = seeds_of(args.seeds)
+    if not os.access(args.crvios, os.X_OK):
+        sys.exit(f'realism_seeds: {args.crvios}: no crvios executable there (build first, or --crvios)')
+    os.makedirs(args.out, exist_ok=True)
     reports = {}
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         for clip, seed, rep in pool.map(lambda cs: one(args, *cs), [(c, s) for c in CLIPS for s in seeds]):

@@ -126,7 +126,8 @@ std::function<int()> add_sim_command(CLI::App& app) {
     } else {
       if (!args->effects.empty()) throw crvios::InputError("--effects: applies to --clean only (the default is realistic)");
       o.effects = sim::ImageEffects::realistic();
-      o.sparse_texture = sim::SparseTextureOptions{};
+      o.sparse_texture = sim::RoomTextureOptions{};
+      o.stand = sim::StandGeometry{};
       if (exposure->count() > 0) o.effects.exposure_time_s = args->exposure_ms * 1e-3;
     }
     if (o.noise_free) o.effects.sensor_noise = false;

@@ -30,9 +30,10 @@ Scene::Scene(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBo
 }
 
 void Scene::add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool procedural, float albedo,
-                      const SparseTextureOptions* sparse) {
+                      const RoomTextureOptions* sparse, bool room) {
   for (int axis = 0; axis < 3; ++axis)
     for (int side = 0; side < 2; ++side) {
+      const bool floor = room && axis == 2 && side == 0;
       Face f;
       f.axis = axis;
       f.plane = static_cast<float>(side ? box.max()[axis] : box.min()[axis]);
@@ -44,7 +45,7 @@ void Scene::add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool proced
       const int w = texels(f.u_len, texel_m_), h = texels(f.v_len, texel_m_);
       const uint64_t face_seed = mix64(seed + faces_.size() * 7919u);
       cv::Mat base = !procedural ? cv::Mat(h, w, CV_8U, cv::Scalar(std::lround(albedo * 255.0f)))
-                     : sparse    ? paint_sparse_room_texture(w, h, texel_m_, face_seed, *sparse)
+                     : sparse    ? paint_sparse_room_texture(w, h, texel_m_, face_seed, floor ? sparse->floor : sparse->walls)
                                  : paint_room_texture(w, h, texel_m_, face_seed);
       f.texture = MipTexture(base);
       faces_.push_back(std::move(f));
@@ -52,18 +53,18 @@ void Scene::add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool proced
 }
 
 Scene Scene::textured(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects,
-                      uint64_t seed, double texel_m, const SparseTextureOptions* sparse) {
+                      uint64_t seed, double texel_m, const RoomTextureOptions* sparse) {
   Scene s(room, objects, texel_m);
-  s.add_faces(room, stream_id(seed, 0x7E27u), true, 0, sparse);
-  for (const auto& b : objects) s.add_faces(b, stream_id(seed, 0x7E27u), true, 0, sparse);
+  s.add_faces(room, stream_id(seed, 0x7E27u), true, 0, sparse, true);
+  for (const auto& b : objects) s.add_faces(b, stream_id(seed, 0x7E27u), true, 0, sparse, false);
   return s;
 }
 
 Scene Scene::uniform(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects, float albedo,
                      double texel_m) {
   Scene s(room, objects, texel_m);
-  s.add_faces(room, 0, false, albedo);
-  for (const auto& b : objects) s.add_faces(b, 0, false, albedo);
+  s.add_faces(room, 0, false, albedo, nullptr, true);
+  for (const auto& b : objects) s.add_faces(b, 0, false, albedo, nullptr, false);
   return s;
 }
 
@@ -223,6 +224,27 @@ std::vector<Eigen::AlignedBox3d> place_objects(const Eigen::AlignedBox3d& room,
     if (free_of_path(b) && free_of_boxes(b)) out.push_back(b);
   }
   return out;
+}
+
+std::optional<Eigen::AlignedBox3d> start_stand(const Eigen::AlignedBox3d& room, const std::vector<Eigen::Vector3d>& path,
+                                               const Eigen::Vector3d& p_w_b, const Eigen::Vector3d& heading_w,
+                                               const StandGeometry& g) {
+  if (p_w_b.z() - room.min().z() < 0.3) return std::nullopt;
+  const int along = std::abs(heading_w.x()) >= std::abs(heading_w.y()) ? 0 : 1;
+  const int across = 1 - along;
+  const double sign = heading_w[along] >= 0 ? 1.0 : -1.0;
+  Eigen::Vector3d lo, hi;
+  lo[along] = std::min(p_w_b[along] + sign * g.front_m, p_w_b[along] - sign * g.back_m);
+  hi[along] = std::max(p_w_b[along] + sign * g.front_m, p_w_b[along] - sign * g.back_m);
+  lo[across] = p_w_b[across] - g.half_width_m;
+  hi[across] = p_w_b[across] + g.half_width_m;
+  lo.z() = room.min().z();
+  hi.z() = p_w_b.z() - g.below_m;
+  const Eigen::AlignedBox3d stand(lo, hi);
+  if (!room.contains(stand)) return std::nullopt;
+  for (const auto& p : path)
+    if (stand.exteriorDistance(p) < 0.02) return std::nullopt;
+  return stand;
 }
 
 }  // namespace crvios::sim

@@ -149,7 +149,19 @@ SimSetup prepare_simulation(const SimOptions& options) {
   for (const auto& p : path)
     if (room.exteriorDistance(p) > 0 || (p - room.min()).minCoeff() < 0.5 || (room.max() - p).minCoeff() < 0.5)
       throw InputError(s.source + ": the trajectory leaves the simulated room's 0.5 m margin");
-  const auto objects = place_objects(room, path, 0.9, options.objects, options.seed);
+  auto objects = place_objects(room, path, 0.9, options.objects, options.seed);
+  // Last, so that every other face keeps the texture seed it had.
+  if (options.stand && s.motion.stationary_start_s >= 0.5) {
+    const core::BodyState b0 = s.trajectory.state(s.time_of(s.imu_times_ns.front()));
+    const Eigen::Vector3d axis_w = b0.q_w_b * (s.calibration.cameras[0].T_b_c.rotation() * Eigen::Vector3d::UnitZ());
+    if (const auto stand = start_stand(room, path, b0.p_w_b, Eigen::Vector3d(axis_w.x(), axis_w.y(), 0), *options.stand)) {
+      objects.erase(std::remove_if(objects.begin(), objects.end(),
+                                   [&](const Eigen::AlignedBox3d& b) { return b.intersects(*stand); }),
+                    objects.end());
+      objects.push_back(*stand);
+      s.stand = stand;
+    }
+  }
   s.scene = std::make_unique<Scene>(Scene::textured(room, objects, options.seed, 0.004,
                                                     options.sparse_texture ? &*options.sparse_texture : nullptr));
 
@@ -233,6 +245,8 @@ SimResult write_simulation(const SimSetup& setup, const SimOptions& options, con
     nlohmann::json objects = nlohmann::json::array();
     for (const auto& b : setup.scene->objects()) objects.push_back({{"min", vec(b.min())}, {"max", vec(b.max())}});
     info["objects"] = objects;
+    info["start_stand"] = setup.stand ? nlohmann::json{{"min", vec(setup.stand->min())}, {"max", vec(setup.stand->max())}}
+                                      : nlohmann::json(nullptr);
     const ImageEffects& fx = options.effects;
     info["effects"] = {{"motion_blur", fx.motion_blur},
                        {"velocity_blur", fx.velocity_blur},

@@ -102,10 +102,11 @@ cv::Mat paint_sparse_room_texture(int width, int height, double texel_m, uint64_
     const int sw = static_cast<int>(along_u ? len : wid), sh = static_cast<int>(along_u ? wid : len);
     const int x = static_cast<int>(rng.uniform(0, width)), y = static_cast<int>(rng.uniform(0, height));
     fill(img, cv::Rect(x, y, sw, sh), static_cast<float>(rng.uniform(0.05, 0.15)));
-    const auto specks = static_cast<long>(len * texel_m / 0.04);
+    const auto specks = static_cast<long>(len * texel_m / o.speck_spacing_m);
     for (long s = 0; s < specks; ++s) {
       const double a = rng.uniform(0.0, 1.0) * len, b = rng.uniform(0.15, 0.7) * wid;
-      const int spw = static_cast<int>(rng.uniform(0.008, 0.02) / texel_m), sph = static_cast<int>(rng.uniform(0.004, 0.01) / texel_m);
+      const int spw = static_cast<int>(rng.uniform(o.speck_length_min_m, o.speck_length_max_m) / texel_m);
+      const int sph = static_cast<int>(rng.uniform(o.speck_width_min_m, o.speck_width_max_m) / texel_m);
       const cv::Rect speck = along_u ? cv::Rect(x + static_cast<int>(a), y + static_cast<int>(b), spw, sph)
                                      : cv::Rect(x + static_cast<int>(b), y + static_cast<int>(a), sph, spw);
       fill(img, speck & cv::Rect(x, y, sw, sh), static_cast<float>(rng.uniform(0.75, 0.95)));

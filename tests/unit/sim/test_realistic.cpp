@@ -185,7 +185,7 @@ TEST_CASE("a realistic sequence is byte-identical for a seed; its sensor.yaml di
     o.threads = threads;
     o.objects = 4;
     o.effects = ImageEffects::realistic();
-    o.sparse_texture = SparseTextureOptions{};
+    o.sparse_texture = RoomTextureOptions{};
     o.calibration_error = CalibrationErrorOptions{};
     o.imu_vibration = true;
     const SimSetup setup = prepare_simulation(o);

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace crvios::sim {
@@ -34,9 +35,10 @@ struct Hit {
 class Scene {
  public:
   /// Room and objects with the procedural texture (deterministic in seed):
-  /// dense everywhere, or, with `sparse`, the realistic sparse texture.
+  /// dense everywhere, or, with `sparse`, the realistic sparse texture
+  /// (the room's floor face its own, every other face the walls').
   static Scene textured(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects,
-                        uint64_t seed, double texel_m = 0.004, const SparseTextureOptions* sparse = nullptr);
+                        uint64_t seed, double texel_m = 0.004, const RoomTextureOptions* sparse = nullptr);
   /// Same geometry with a uniform albedo on every face (for tests).
   static Scene uniform(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects,
                        float albedo, double texel_m = 0.004);
@@ -66,7 +68,7 @@ class Scene {
  private:
   Scene(const Eigen::AlignedBox3d& room, const std::vector<Eigen::AlignedBox3d>& objects, double texel_m);
   void add_faces(const Eigen::AlignedBox3d& box, uint64_t seed, bool procedural, float albedo,
-                 const SparseTextureOptions* sparse = nullptr);
+                 const RoomTextureOptions* sparse, bool room);
 
   Eigen::AlignedBox3d room_;
   std::vector<Eigen::AlignedBox3d> objects_;
@@ -84,5 +86,21 @@ class Scene {
 std::vector<Eigen::AlignedBox3d> place_objects(const Eigen::AlignedBox3d& room,
                                                const std::vector<Eigen::Vector3d>& path, double clearance,
                                                int count, uint64_t seed);
+
+/// The support a rig rests on before take-off (a stand or a crate), as an
+/// object: the box from the floor up to below_m under the IMU at p_w_b,
+/// reaching front_m ahead of it along the camera's horizontal heading
+/// (heading_w, rounded to the nearest room axis: boxes are axis-aligned) and
+/// back_m behind it, half_width_m to either side. In the real V1_01 pair at
+/// rest, 0.95 m above the floor, its rim hides the bottom rows of cam1 (no
+/// corner there matches). Empty when p_w_b is less than 0.3 m above the
+/// floor, or when a point of the path comes within 2 cm of the box (the rig
+/// would fly through it).
+struct StandGeometry {
+  double below_m = 0.10, front_m = 0.06, back_m = 0.30, half_width_m = 0.15;
+};
+std::optional<Eigen::AlignedBox3d> start_stand(const Eigen::AlignedBox3d& room, const std::vector<Eigen::Vector3d>& path,
+                                               const Eigen::Vector3d& p_w_b, const Eigen::Vector3d& heading_w,
+                                               const StandGeometry& geometry);
 
 }  // namespace crvios::sim

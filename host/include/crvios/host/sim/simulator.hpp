@@ -36,7 +36,7 @@ struct SimOptions {
   std::string calib_dir;  ///< a EuRoC folder (or its mav0) with sensor.yaml files; empty: built-in EuRoC rig
   ImageEffects effects;  ///< default: clean (the CLI's default is ImageEffects::realistic())
   /// The realistic sparse room texture; empty: the dense texture (clean).
-  std::optional<SparseTextureOptions> sparse_texture;
+  std::optional<RoomTextureOptions> sparse_texture;
   bool noise_free = false;  ///< no IMU noise, no bias walk, zero biases (unless given), no image noise
   bool mono = false;        ///< cam0 only
   bool write_images = true;
@@ -56,6 +56,9 @@ struct SimOptions {
   std::optional<Eigen::Vector3d> bias_gyro, bias_accel;  ///< initial biases; default: file columns / random
   double stationary_s = 2.0;  ///< preset rest at the start (a real file has its own)
   int objects = 14;           ///< boxes placed in the room
+  /// A stand under the rig when the sequence starts at rest (start_stand);
+  /// empty: none (clean). The CLI's realistic default is StandGeometry{}.
+  std::optional<StandGeometry> stand;
   core::FitOptions fit;
 };
 
@@ -67,6 +70,7 @@ struct SimSetup {
   int64_t origin_ns = 0;  ///< wall time of trajectory time 0
   std::vector<int64_t> imu_times_ns, frame_times_ns;
   std::unique_ptr<Scene> scene;
+  std::optional<Eigen::AlignedBox3d> stand;  ///< also the scene's last object, when placed
   ImuNoiseOptions imu_noise;
   MotionStats motion;
   std::optional<core::FitReport> fit;  ///< when made from a file

@@ -91,6 +91,44 @@ struct SparseTextureOptions {
   /// V1_01_micro frame sees), the walls next to none.
   double strips_per_m2 = 0.25;
   double strip_width_m = 0.06;
+  /// Light specks on a strip: one per speck_spacing_m of its length, each
+  /// a rectangle of a length and a width drawn from these ranges.
+  double speck_length_min_m = 0.008, speck_length_max_m = 0.02;
+  double speck_width_min_m = 0.004, speck_width_max_m = 0.01;
+  double speck_spacing_m = 0.04;
+};
+
+/// The realistic texture of each kind of surface. In the real V1_01 frames
+/// the floor carries most corners (78 % of the FAST corners lie in the lower
+/// half of the image at rest, 61 % in motion): marker tape with dense light
+/// specks and play mats on a plain carpet, while the walls are plain paint
+/// and foam mattresses with a few posters. One texture on every face put the
+/// sim's corners on the walls instead (16 % in the lower half at rest).
+struct RoomTextureOptions {
+  SparseTextureOptions walls = walls_default();  ///< walls, ceiling and every object
+  SparseTextureOptions floor = floor_default();
+
+  static SparseTextureOptions walls_default() {
+    SparseTextureOptions o;
+    o.panels_per_m2 = 0.3;
+    o.textured_fraction = 0.03;
+    o.strips_per_m2 = 0.05;
+    return o;
+  }
+  /// Tape 10 cm wide with specks 1.5-3.5 x 0.6-1.5 cm every 3 cm, about
+  /// 0.6 strips and 15 % of mats per m^2, as the real floor under the flight
+  /// area.
+  static SparseTextureOptions floor_default() {
+    SparseTextureOptions o;
+    o.panels_per_m2 = 0.3;
+    o.textured_fraction = 0.15;
+    o.strips_per_m2 = 0.6;
+    o.strip_width_m = 0.1;
+    o.speck_length_min_m = 0.015, o.speck_length_max_m = 0.035;
+    o.speck_width_min_m = 0.006, o.speck_width_max_m = 0.015;
+    o.speck_spacing_m = 0.03;
+    return o;
+  }
 };
 cv::Mat paint_sparse_room_texture(int width, int height, double texel_m, uint64_t seed,
                                   const SparseTextureOptions& options = {});

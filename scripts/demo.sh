@@ -4,7 +4,7 @@
 # estimator on it with the baseline profile (profiles/msckf.json) and with the
 # CRVIOS adaptive profile (profiles/msckf-crvios.json, real-time player), and
 # prints accuracy and CPU usage of both. The sequence is rendered once and
-# reused by later runs.
+# reused by later runs until the simulator's sources change.
 #
 #   scripts/demo.sh [OUT_DIR]          default: runs/demo
 set -euo pipefail
@@ -14,9 +14,16 @@ out="${1:-$root/runs/demo}"
 crvios="${CRVIOS_BUILD_DIR:-$root/build}/bin/crvios"  # where setup.sh built it
 
 data="$out/sim-medium"
-if [ ! -f "$data/mav0/imu0/data.csv" ]; then
+# A sequence rendered by an older simulator is rendered again: the key is a
+# hash of the simulator's sources and the render command.
+render=(sim --out "$data" --preset medium --duration 30 --seed 1)
+key=$(cd "$root" && { cat host/src/sim/*.cpp host/include/crvios/host/sim/*.hpp; echo "${render[*]}"; } | sha1sum | cut -d' ' -f1)
+if [ ! -f "$data/mav0/imu0/data.csv" ] || [ "$(cat "$data/.model-key" 2>/dev/null)" != "$key" ]; then
+  [ -d "$data" ] && echo "== $data was rendered by another simulator version: rendering it again"
   echo "== rendering a synthetic sequence into $data"
-  "$crvios" sim --out "$data" --preset medium --duration 30 --seed 1
+  rm -rf "$data"
+  "$crvios" "${render[@]}"
+  echo "$key" > "$data/.model-key"
 fi
 for profile in msckf msckf-crvios; do
   echo "== crvios run profiles/$profile.json"

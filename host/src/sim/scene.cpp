@@ -236,8 +236,10 @@ std::optional<Eigen::AlignedBox3d> start_stand(const Eigen::AlignedBox3d& room, 
   Eigen::Vector3d lo, hi;
   lo[along] = std::min(p_w_b[along] + sign * g.front_m, p_w_b[along] - sign * g.back_m);
   hi[along] = std::max(p_w_b[along] + sign * g.front_m, p_w_b[along] - sign * g.back_m);
-  lo[across] = p_w_b[across] - g.half_width_m;
-  hi[across] = p_w_b[across] + g.half_width_m;
+  // The image's right (cam1's side) is heading x up: -y for +x, +x for +y.
+  const double right = along == 0 ? -sign : sign;
+  lo[across] = std::min(p_w_b[across] - right * g.left_m, p_w_b[across] + right * g.right_m);
+  hi[across] = std::max(p_w_b[across] - right * g.left_m, p_w_b[across] + right * g.right_m);
   lo.z() = room.min().z();
   hi.z() = p_w_b.z() - g.below_m;
   const Eigen::AlignedBox3d stand(lo, hi);

@@ -35,28 +35,30 @@ TEST_CASE("the realistic floor carries more than twice the corners of the walls"
   CHECK(walls > 0);
 }
 
-TEST_CASE("the stand is under the rig at rest, reaches just ahead of it, and is left out where it cannot be") {
+TEST_CASE("the stand is under the rig at rest, reaches just ahead of it on cam1's side, and is left out where it cannot be") {
   const Eigen::AlignedBox3d room(Eigen::Vector3d(-4, -4, 0), Eigen::Vector3d(4, 4, 4));
   const Eigen::Vector3d p0(1.0, 2.0, 0.95);
   const StandGeometry g;
   // Take-off: straight up, then away.
   std::vector<Eigen::Vector3d> path{p0, p0 + Eigen::Vector3d(0, 0, 0.5), p0 + Eigen::Vector3d(1, 0, 0.5)};
 
-  SUBCASE("heading mostly along +y: the front edge 6 cm ahead in y") {
+  SUBCASE("heading mostly along +y: the front edge ahead in y, the box to the right (+x)") {
     const auto stand = start_stand(room, path, p0, Eigen::Vector3d(0.3, 0.9, 0), g);
     REQUIRE(stand.has_value());
     CHECK(stand->max().y() == doctest::Approx(p0.y() + g.front_m));
     CHECK(stand->min().y() == doctest::Approx(p0.y() - g.back_m));
-    CHECK(stand->min().x() == doctest::Approx(p0.x() - g.half_width_m));
-    CHECK(stand->max().x() == doctest::Approx(p0.x() + g.half_width_m));
+    CHECK(stand->min().x() == doctest::Approx(p0.x() - g.left_m));
+    CHECK(stand->max().x() == doctest::Approx(p0.x() + g.right_m));
     CHECK(stand->min().z() == doctest::Approx(0.0));
     CHECK(stand->max().z() == doctest::Approx(p0.z() - g.below_m));
   }
-  SUBCASE("heading along -x: the front edge 6 cm ahead in -x") {
+  SUBCASE("heading along -x: the front edge ahead in -x, the box to the right (+y)") {
     const auto stand = start_stand(room, path, p0, Eigen::Vector3d(-1, 0.1, 0), g);
     REQUIRE(stand.has_value());
     CHECK(stand->min().x() == doctest::Approx(p0.x() - g.front_m));
     CHECK(stand->max().x() == doctest::Approx(p0.x() + g.back_m));
+    CHECK(stand->min().y() == doctest::Approx(p0.y() - g.left_m));
+    CHECK(stand->max().y() == doctest::Approx(p0.y() + g.right_m));
   }
   SUBCASE("a rig 20 cm above the floor stands on the floor itself") {
     const Eigen::Vector3d low(1.0, 2.0, 0.2);

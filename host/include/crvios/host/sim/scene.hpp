@@ -91,13 +91,24 @@ std::vector<Eigen::AlignedBox3d> place_objects(const Eigen::AlignedBox3d& room,
 /// object: the box from the floor up to below_m under the IMU at p_w_b,
 /// reaching front_m ahead of it along the camera's horizontal heading
 /// (heading_w, rounded to the nearest room axis: boxes are axis-aligned) and
-/// back_m behind it, half_width_m to either side. In the real V1_01 pair at
-/// rest, 0.95 m above the floor, its rim hides the bottom rows of cam1 (no
-/// corner there matches). Empty when p_w_b is less than 0.3 m above the
-/// floor, or when a point of the path comes within 2 cm of the box (the rig
-/// would fly through it).
+/// back_m behind it; across the heading from left_m left of the IMU (negative:
+/// right of it) to right_m right of it, "right" as in the camera image (the
+/// side of cam1).
+///
+/// Why this shape: in the real V1_01 pair at rest (0.95 m above the floor, the
+/// cameras pitched 22 deg down), cam1's rows below about 75 % show a rim and no
+/// cam0 corner there matches, while cam0 sees the floor down to its bottom row
+/// and the rim only in its bottom-right corner. The rim's disparity, about
+/// 700 px, puts it some 7 cm from the lenses: a near edge ahead of the right
+/// half of the pair, which the 11 cm baseline moves out of cam0's view. The
+/// defaults put the box's top-front edge 8 cm ahead of and 8 cm below the IMU
+/// (about 7 and 6 cm from cam1), its left face under the IMU (about 6 cm right
+/// of cam0).
+///
+/// Empty when p_w_b is less than 0.3 m above the floor, or when a point of the
+/// path comes within 2 cm of the box (the rig would fly through it).
 struct StandGeometry {
-  double below_m = 0.10, front_m = 0.06, back_m = 0.30, half_width_m = 0.15;
+  double below_m = 0.08, front_m = 0.08, back_m = 0.30, left_m = 0.0, right_m = 0.30;
 };
 std::optional<Eigen::AlignedBox3d> start_stand(const Eigen::AlignedBox3d& room, const std::vector<Eigen::Vector3d>& path,
                                                const Eigen::Vector3d& p_w_b, const Eigen::Vector3d& heading_w,

@@ -71,8 +71,22 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     // takes 13 ms median, 19 ms p95 here, so 100 ms guards against a stuck solve.
     p_solver_time_ = declare_param({"vins.solver_time_ms", "time cap of one solve (thread CPU time)", "ms", 5.0,
                                     1000.0, 100.0, false, false});
-    p_imu_noise_scale_ = declare_param({"vins.imu_noise_scale", "factor on the calibrated IMU white-noise densities",
-                                        "", 0.5, 100.0, 20.0, false, false});
+    // The white-noise densities the window assumes, as factors on the
+    // calibration's (datasheet) densities. What matters to a preintegrated
+    // interval of 0.05-0.5 s is the noise below a few hertz: the rotor
+    // vibration at 10-100 Hz integrates to almost nothing. On the real
+    // V1_01 IMU in flight, the residual against its ground truth has 1.05e-6
+    // (rad/s)^2 per gyro axis and 8.2e-4 (m/s^2)^2 per accelerometer axis in
+    // 0-5 Hz (crvios sim-compare), i.e. densities of 2.7 and 6.4 times the
+    // datasheet's 1.7e-4 rad/s/sqrt(Hz) and 2.0e-3 m/s^2/sqrt(Hz); the
+    // defaults are those, rounded. (VINS-Mono's EuRoC file uses 24 and 40
+    // times, hand-set; at 20 both, vins was 30-50 % less accurate on the
+    // realistic V1_02 renders: plugins/vins/README.md.)
+    p_gyro_noise_scale_ = declare_param({"vins.gyro_noise_scale", "factor on the calibrated gyro white-noise density",
+                                         "", 0.5, 100.0, 3.0, false, false});
+    p_accel_noise_scale_ = declare_param({"vins.accel_noise_scale",
+                                          "factor on the calibrated accelerometer white-noise density", "", 0.5, 100.0,
+                                          6.0, false, false});
     p_estimate_extrinsic_ = declare_param({"vins.estimate_extrinsic", "refine the camera-IMU extrinsic online (1) or hold it (0)",
                                            "", 0, 1, 1, true, false});
     p_imu_walk_scale_ = declare_param({"vins.imu_walk_scale", "factor on the calibrated bias random walks", "", 0.1,
@@ -95,9 +109,9 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     opt.sigma_px = param(p_sigma_);
     opt.outlier_px = 6.0 * opt.sigma_px;  // a 6-sigma residual is not noise
     opt.gravity = imu.gravity_magnitude;
-    const double white = param(p_imu_noise_scale_), walk = param(p_imu_walk_scale_);
-    opt.imu_noise.gyro_noise_density = white * imu.gyro_noise_density;
-    opt.imu_noise.accel_noise_density = white * imu.accel_noise_density;
+    const double walk = param(p_imu_walk_scale_);
+    opt.imu_noise.gyro_noise_density = param(p_gyro_noise_scale_) * imu.gyro_noise_density;
+    opt.imu_noise.accel_noise_density = param(p_accel_noise_scale_) * imu.accel_noise_density;
     opt.imu_noise.gyro_random_walk = walk * imu.gyro_random_walk;
     opt.imu_noise.accel_random_walk = walk * imu.accel_random_walk;
     opt.estimate_extrinsic = param(p_estimate_extrinsic_) > 0.5;
@@ -178,7 +192,7 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
   crvios::vins::FrameFeatures features_;
   int64_t prev_frame_ns_ = -1, last_t_ns_ = -1;
   bool lost_this_frame_ = false;
-  size_t p_window_, p_max_iterations_, p_min_distance_, p_sigma_, p_parallax_, p_solver_time_, p_imu_noise_scale_,
+  size_t p_window_, p_max_iterations_, p_min_distance_, p_sigma_, p_parallax_, p_solver_time_, p_gyro_noise_scale_, p_accel_noise_scale_,
       p_imu_walk_scale_, p_estimate_extrinsic_;
   VinsStages stage_index_{stages()};
 };

@@ -1,5 +1,5 @@
 // The CRVIOS profiles name region_init's tables fitted from sweeps of the
-// estimators themselves (msckf-fitted, vins-fitted; policies/README.md) and
+// estimators themselves (msckf-fitted-stand, vins-fitted-stand; policies/README.md) and
 // carry valid parameters for the two online policies.
 #include <doctest/doctest.h>
 
@@ -61,16 +61,18 @@ TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in or
     CAPTURE(name);
     test::Estimator e;  // msckf, 2 x 1.7 GHz
     test::Decision a;
-    start_chain(name, "msckf-fitted", e, a);
+    start_chain(name, "msckf-fitted-stand", e, a);
     double phi = 0, rows = 0, cols = 0, lambda = 0;
     CHECK(a.has_change("frontend.max_features", &phi));
     CHECK(a.has_change("frontend.grid_rows", &rows));
     CHECK(a.has_change("frontend.grid_cols", &cols));
     CHECK(a.has_change("backend.max_iterations", &lambda));
-    // msckf-fitted's R2 choice, the same on every board of its sweep: Phi
-    // 100 in total on a 3 x 4 grid, Lambda 3 (the paper-derived msckf table
-    // gave 173 on 4 x 5 and Lambda 2 at 1.7 GHz).
-    CHECK(phi == 100);
+    // msckf-fitted-stand's R2 choice, the same on every board of its sweep:
+    // Phi 150 in total on a 3 x 4 grid, Lambda 3, W 10 (W is not declared by
+    // this test estimator). msckf-fitted, fitted on the first realistic
+    // renders, chose Phi 100; the paper-derived msckf table 173 on 4 x 5 and
+    // Lambda 2 at 1.7 GHz.
+    CHECK(phi == 150);
     CHECK(rows == 3);
     CHECK(cols == 4);
     CHECK(lambda == 3);
@@ -80,21 +82,26 @@ TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in or
     CAPTURE(name);
     test::Estimator e;  // 2 x 1.7 GHz
     e.id = "vins";
-    e.params = {test::param("frontend.max_features", 20, 400, 150, true, true),
-                test::param("backend.window_size", 4, 20, 10, true, false),
-                test::param("backend.max_iterations", 1, 20, 8, true, false)};
+    // Defaults other than the table's outputs, so that each output shows up
+    // as a change.
+    e.params = {test::param("frontend.max_features", 20, 400, 200, true, true),
+                test::param("backend.window_size", 4, 20, 12, true, false),
+                test::param("backend.max_iterations", 1, 20, 10, true, false)};
     e.reset_values();
     test::Decision a;
-    start_chain(name, "vins-fitted", e, a);
+    start_chain(name, "vins-fitted-stand", e, a);
     double phi = 0, window = 0, lambda = 0;
     CHECK(a.has_change("frontend.max_features", &phi));
     CHECK(a.has_change("backend.window_size", &window));
     CHECK(a.has_change("backend.max_iterations", &lambda));
-    // vins-fitted's R2 choice, the same on every board of its sweep (the
-    // paper's VINS-Mono table gives Phi 90, W 8, Lambda 4 at 1.7 GHz).
-    CHECK(phi == 60);
-    CHECK(window == 6);
-    CHECK(lambda == 4);
+    // vins-fitted-stand's R2 choice, the same on every board of its sweep:
+    // the vins defaults (no cheaper setting came within 9 % of their
+    // accuracy). vins-fitted, fitted before vins's IMU noise was measured,
+    // chose Phi 60, W 6, Lambda 4; the paper's VINS-Mono table gives Phi 90,
+    // W 8, Lambda 4 at 1.7 GHz.
+    CHECK(phi == 150);
+    CHECK(window == 10);
+    CHECK(lambda == 8);
   }
   for (const char* name : {"msckf-baseline-i3.json", "msckf-baseline-rpi4.json", "msckf-baseline-stress.json",
                            "vins-baseline-i3.json", "vins-baseline-rpi4.json", "vins-baseline-stress.json"})

@@ -55,6 +55,14 @@ std::string bench_table(const json& report) {
   total("front-end total", "frontend_ms");
   total("back-end total", "backend_ms");
   total("whole frame", "frame_ms");
+  if (off.contains("backend_frame_ms") && off.contains("frame_ms") &&
+      number(off, "backend_frame_ms", "frames") < number(off, "frame_ms", "frames")) {
+    line("whole frame, back-end ran", off.at("backend_frame_ms"));
+    t << "  frames the back-end ran on: " << number(off, "backend_frame_ms", "frames") << " of "
+      << number(off, "frame_ms", "frames") << "\n";
+  }
+  if (off.contains("frame_ms") && off.at("frame_ms").contains("mean"))
+    t << "  mean per frame: " << fixed(number(off, "frame_ms", "mean"), 3) << " ms\n";
   if (off.contains("features"))
     t << "  features per frame: median " << fixed(number(off, "features", "median"), 0) << "\n";
   if (off.contains("frame_ms")) t << "  frames processed: " << number(off, "frame_ms", "frames") << "\n";

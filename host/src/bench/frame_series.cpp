@@ -13,6 +13,10 @@ void FrameSeries::on_frame(const run::FrameRecord& r) {
     const crvios_frame_stats& s = r.stats;
     if (s.frontend_ns >= 0) frames_["frontend_ms"].push_back(ms(s.frontend_ns));
     if (s.backend_ns >= 0) frames_["backend_ms"].push_back(ms(s.backend_ns));
+    // An estimator that solves at a lower rate than the camera's (vins at
+    // 10 Hz) has two kinds of frame; the median of all frames then says
+    // little about either.
+    if (s.backend_ns > 0) frames_["backend_frame_ms"].push_back(ms(r.frame_cpu_ns));
     if (s.features_detected >= 0 && s.features_tracked >= 0)
       frames_["features"].push_back(static_cast<double>(s.features_detected + s.features_tracked));
   }

@@ -2,6 +2,8 @@
 
 #include <crvios/core/stats/percentile.hpp>
 
+#include <numeric>
+
 namespace crvios::bench {
 
 using core::percentile;
@@ -10,7 +12,10 @@ using nlohmann::json;
 json summarize(const Series& series) {
   json out = json::object();
   for (const auto& [name, v] : series)
-    out[name] = {{"median", percentile(v, 0.5)}, {"p95", percentile(v, 0.95)}, {"frames", v.size()}};
+    out[name] = {{"median", percentile(v, 0.5)},
+                 {"p95", percentile(v, 0.95)},
+                 {"mean", v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size())},
+                 {"frames", v.size()}};
   return out;
 }
 

@@ -91,6 +91,16 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
                                            "", 0, 1, 1, true, false});
     p_imu_walk_scale_ = declare_param({"vins.imu_walk_scale", "factor on the calibrated bias random walks", "", 0.1,
                                        100.0, 1.0, false, false});
+    // VINS-Mono's `freq` (10 Hz in its EuRoC file, on the 20 Hz cameras):
+    // the front-end tracks every frame, so that KLT sees small motions; the
+    // window solves every n-th of the frames it is given. On the realistic
+    // V1_02 renders, seeds 1-5, every second frame is more accurate than
+    // every frame (posyaw median 0.040 against 0.054 m) at half the solves
+    // (plugins/vins/README.md). A count, not a rate, so that it composes
+    // with the frames a policy drops: a time-based gate would solve the
+    // same frames with or without the agility dropper.
+    p_solve_every_ = declare_param({"vins.solve_every_n_frames", "the window solves every n-th frame it is given",
+                                    "", 1, 10, 2, true, false});
   }
 
   int32_t on_start() override {
@@ -115,6 +125,7 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     opt.imu_noise.gyro_random_walk = walk * imu.gyro_random_walk;
     opt.imu_noise.accel_random_walk = walk * imu.accel_random_walk;
     opt.estimate_extrinsic = param(p_estimate_extrinsic_) > 0.5;
+    solve_every_ = static_cast<int>(param(p_solve_every_));
     opt.init.gravity = imu.gravity_magnitude;
     // VINS-Mono's thresholds are in pixels at its virtual focal length 460;
     // here they are in pixels of this camera.
@@ -148,10 +159,27 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     features_.clear();
     for (const auto& o : obs) features_.emplace(o.id, crvios::vins::FeaturePoint{o.n0, o.uv0});
     const int64_t fe1 = crvios::core::thread_cpu_ns();
-    const crvios::vins::WindowReport report = window_->process_frame(images.t_ns, features_);
-    const int64_t be1 = crvios::core::thread_cpu_ns();
     prev_frame_ns_ = images.t_ns;
     last_t_ns_ = images.t_ns;
+    // Frames since the last solve; the first frame is solved.
+    const bool solve = frames_since_solve_ < 0 || frames_since_solve_ + 1 >= solve_every_;
+    frames_since_solve_ = solve ? 0 : frames_since_solve_ + 1;
+    if (!solve) {
+      // Not solved: the estimate is the window's newest state propagated to
+      // this frame (estimate()); the stats say no solve ran.
+      solved_this_frame_ = false;
+      lost_this_frame_ = false;
+      crvios::common::plugin::add_tracker_stats(tracker_->stats(), false, stats);
+      stage_index_.add(tracker_->stats(), crvios::vins::WindowReport{}, stages());
+      stats.window_states = window_states_;
+      stats.iterations = -1;
+      stats.frontend_ns = fe1 - fe0;
+      stats.backend_ns = 0;
+      return CRVIOS_OK;
+    }
+    solved_this_frame_ = true;
+    const crvios::vins::WindowReport report = window_->process_frame(images.t_ns, features_);
+    const int64_t be1 = crvios::core::thread_cpu_ns();
     lost_this_frame_ = report.reset;
     if (report.reset) {
       std::fprintf(stderr, "vins: t=%lld: reset (%s)\n", static_cast<long long>(images.t_ns),
@@ -165,6 +193,7 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     stage_index_.add(tracker_->stats(), report, stages());
     stats.features_used = report.features_used;
     stats.window_states = report.window_states;
+    window_states_ = report.window_states;
     stats.iterations = report.iterations;
     stats.frontend_ns = fe1 - fe0;
     stats.backend_ns = be1 - fe1;
@@ -180,7 +209,7 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
 
   std::optional<StateEstimate> estimate() const override {
     if (!window_ || !window_->initialized() || last_t_ns_ < 0) return std::nullopt;
-    StateEstimate e{window_->newest_state(), std::nullopt};
+    StateEstimate e{solved_this_frame_ ? window_->newest_state() : window_->predict_state(last_t_ns_), std::nullopt};
     e.state.t_ns = last_t_ns_;
     return e;
   }
@@ -192,8 +221,12 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
   crvios::vins::FrameFeatures features_;
   int64_t prev_frame_ns_ = -1, last_t_ns_ = -1;
   bool lost_this_frame_ = false;
+  bool solved_this_frame_ = true;
+  int32_t window_states_ = 0;
+  int solve_every_ = 1;
+  int frames_since_solve_ = -1;
   size_t p_window_, p_max_iterations_, p_min_distance_, p_sigma_, p_parallax_, p_solver_time_, p_gyro_noise_scale_, p_accel_noise_scale_,
-      p_imu_walk_scale_, p_estimate_extrinsic_;
+      p_imu_walk_scale_, p_estimate_extrinsic_, p_solve_every_;
   VinsStages stage_index_{stages()};
 };
 

@@ -67,7 +67,26 @@ TEST_CASE("bench statistics: per-run summaries and the median over runs") {
   const json m = crvios::bench::median_over_runs(runs);
   CHECK(m["a"]["median"].get<double>() == 5);
   CHECK(m["a"]["frames"].get<double>() == 3);
+  CHECK(m["a"]["mean"].get<double>() == 5);
   CHECK_FALSE(m.contains("b"));  // the first run decides which statistics there are
+}
+
+TEST_CASE("bench series: the frames the back-end ran on apart, for an estimator that solves on some frames") {
+  crvios::bench::FrameSeries s;
+  crvios::run::FrameRecord r;
+  r.outcome = crvios::run::FrameOutcome::Processed;
+  r.has_stats = true;
+  r.stats.frontend_ns = 3'000'000;
+  for (int k = 0; k < 4; ++k) {
+    const bool solved = k % 2 == 0;
+    r.stats.backend_ns = solved ? 25'000'000 : 0;
+    r.frame_cpu_ns = r.stats.frontend_ns + r.stats.backend_ns;
+    s.on_frame(r);
+  }
+  CHECK(s.frames().at("frame_ms").size() == 4);
+  CHECK(s.frames().at("backend_frame_ms") == std::vector<double>{28, 28});
+  const json summary = crvios::bench::summarize(s.frames());
+  CHECK(summary["frame_ms"]["mean"].get<double>() == doctest::Approx(15.5));
 }
 
 TEST_CASE("bench series from frame records: stages only for records that carry them") {

@@ -9,8 +9,14 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -35,6 +41,29 @@ double first_pose_after_s(const crvios::run::RunResult& r) {
   return static_cast<double>(est.front().t_ns - r.summary["first_t_ns"].get<int64_t>()) * 1e-9;
 }
 
+/// Frames of frames.csv with status ok, and those of them with a solve
+/// (iterations >= 0).
+std::pair<int, int> tracked_and_solved(const fs::path& frames_csv) {
+  std::ifstream in(frames_csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  for (std::stringstream ss(line); std::getline(ss, line, ',');) header.push_back(line);
+  const auto column = [&](const char* name) {
+    return static_cast<size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const size_t status = column("status"), iterations = column("iterations");
+  int tracked = 0, solved = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    for (std::stringstream ss(line); std::getline(ss, line, ',');) cells.push_back(line);
+    if (cells.size() <= std::max(status, iterations) || cells[status] != "ok") continue;
+    ++tracked;
+    if (std::stoi(cells[iterations]) >= 0) ++solved;
+  }
+  return {tracked, solved};
+}
+
 }  // namespace
 
 TEST_CASE("vins plugin on a short realistic rendered sequence: initializes and tracks") {
@@ -57,6 +86,17 @@ TEST_CASE("vins plugin on a short realistic rendered sequence: initializes and t
   CHECK(init_s > 0.0);
   CHECK(init_s < 6.0);  // motion from 2 s: initialized within 4 s of it
   CHECK(s["ate_matched_poses"].get<int>() > 100);
+  // The window solves every second frame (vins.solve_every_n_frames); the
+  // frames between get the IMU-propagated state, so every frame from the
+  // first pose on has one.
+  const size_t poses = crvios::eval::read_trajectory((r.out_dir / "trajectory.tum").string()).size();
+  const double frames_after_init = static_cast<double>(sim.frames) * (1.0 - init_s / 10.0);
+  CHECK(static_cast<double>(poses) > frames_after_init - 3.0);
+  // Of the tracked frames, every second ran a solve (iterations >= 0).
+  const auto [tracked, solved] = tracked_and_solved(r.out_dir / "frames.csv");
+  MESSAGE("frames tracked " << tracked << ", solved " << solved);
+  CHECK(tracked > 100);
+  CHECK(std::abs(2 * solved - tracked) <= 2);
   CHECK(ate_t < 0.15);
   CHECK(ate_r < 3.0);
 }

@@ -361,6 +361,21 @@ common::NavState SlidingWindow::newest_state() const {
   return impl_->slots[static_cast<size_t>(impl_->count - 1)].nav_state();
 }
 
+common::NavState SlidingWindow::predict_state(int64_t t_ns) const {
+  const Impl& s = *impl_;
+  common::NavState st = newest_state();
+  if (s.count == 0 || t_ns <= st.t_ns) return st;
+  const Slot& newest = s.slots[static_cast<size_t>(s.count - 1)];
+  const std::shared_ptr<optimization::ImuPreintegration> imu = s.preintegrate(newest.t_ns, t_ns, newest.bias());
+  if (!imu) return st;
+  const common::ImuKinematics k = imu->predict({st.q_w_i, st.p_w_i, st.v_w_i}, newest.bias(), s.g_w);
+  st.q_w_i = k.q_w_i;
+  st.p_w_i = k.p_w_i;
+  st.v_w_i = k.v_w_i;
+  st.t_ns = t_ns;
+  return st;
+}
+
 Eigen::Matrix3d SlidingWindow::predict_camera_rotation(int64_t t0_ns, int64_t t1_ns) const {
   const Impl& s = *impl_;
   const std::vector<common::ImuMeasurement> samples(s.imu.begin(), s.imu.end());

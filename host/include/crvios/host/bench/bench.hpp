@@ -2,8 +2,8 @@
 // numbers, it asserts none:
 //  1. N offline runs of the profile through run_profile (what `crvios run`
 //     does); from the player's frame records of each run the per-frame
-//     thread-CPU times (FrameSeries): median and p95 per run, then the
-//     median over runs. An estimator with crvios.stage_times/1 adds one
+//     thread-CPU times (FrameSeries): median, p95 and mean per run, then
+//     the median over runs. An estimator with crvios.stage_times/1 adds one
 //     series per stage; one without it gets front-end, back-end and
 //     whole-frame totals only, and the report says so.
 //  2. M runs in the real-time player (rate 1 unless the profile sets one):

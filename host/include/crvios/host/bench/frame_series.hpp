@@ -3,6 +3,8 @@
 //   frame_ms        the estimator thread in add_frame (the player measures it)
 //   frontend_ms     the estimator's own frontend_ns (frames that report it)
 //   backend_ms      the estimator's own backend_ns (frames that report it)
+//   backend_frame_ms frame_ms of the frames whose backend_ns is above 0 (an
+//                   estimator that solves on some frames only: vins)
 //   features        features_detected + features_tracked (frames that report both)
 //   unattributed_ms frame_ms minus the sum of the stages (with stages only)
 // and, for an estimator with crvios.stage_times/1, one series per stage

@@ -123,6 +123,11 @@ class SlidingWindow {
   bool initialized() const;
   /// The newest slot's state; meaningful only when initialized().
   common::NavState newest_state() const;
+  /// The newest slot's state propagated with the buffered IMU to t_ns (at
+  /// or after the newest slot; biases held), for a frame the window does not
+  /// solve (the plugin's vins.solve_every_n_frames). The newest state itself when t_ns is not after it
+  /// or no IMU is buffered; meaningful only when initialized().
+  common::NavState predict_state(int64_t t_ns) const;
   /// Predicted rotation R_c(t0)_c(t1) of cam0 from the gyro and the current
   /// bias estimate, for the front-end's KLT seeds.
   Eigen::Matrix3d predict_camera_rotation(int64_t t0_ns, int64_t t1_ns) const;

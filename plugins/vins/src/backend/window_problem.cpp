@@ -25,6 +25,7 @@ WindowProblem::WindowProblem(const ProblemSettings& settings, std::shared_ptr<co
 void WindowProblem::build(std::vector<Slot>& slots, int count, FeatureTracks& tracks) {
   residuals_.clear();
   depth_blocks_.clear();
+  observations_behind_ = 0;
   for (int k = 1; k < count; ++k) {
     Slot& a = slots[static_cast<size_t>(k - 1)];
     Slot& b = slots[static_cast<size_t>(k)];
@@ -39,8 +40,8 @@ void WindowProblem::build(std::vector<Slot>& slots, int count, FeatureTracks& tr
   for (auto& [id, track] : tracks.tracks()) {
     if (track.inverse_depth <= 0.0 || track.observations.size() < 2) continue;
     if (track.anchor > newest - 2 || track.inverse_depth < 1.0 / settings_.max_depth) continue;
-    depth_blocks_.push_back(&track.inverse_depth);
     double* anchor_pose = slots[static_cast<size_t>(track.anchor)].pose.data();
+    bool any = false;
     for (size_t k = 1; k < track.observations.size(); ++k) {
       Residual r;
       r.cost = std::make_unique<optimization::InverseDepthFactor>(camera_, track.observations[0].n,
@@ -48,8 +49,20 @@ void WindowProblem::build(std::vector<Slot>& slots, int count, FeatureTracks& tr
       r.robust = true;
       r.blocks = {anchor_pose, slots[static_cast<size_t>(track.anchor) + k].pose.data(), T_i_c_block_.data(),
                   &track.inverse_depth};
+      // Ceres stops before its first iteration when any residual fails at
+      // the initial point, so one point behind one camera of the window
+      // (a newly added frame's predicted pose, an outlier depth) would
+      // leave the whole window unsolved. Such an observation sits out this
+      // solve and the marginalization after it.
+      double unused[2];
+      if (!r.cost->Evaluate(r.blocks.data(), unused, nullptr)) {
+        ++observations_behind_;
+        continue;
+      }
+      any = true;
       residuals_.push_back(std::move(r));
     }
+    if (any) depth_blocks_.push_back(&track.inverse_depth);
   }
 }
 
@@ -89,6 +102,7 @@ SolveResult WindowProblem::solve(std::vector<Slot>& slots, int count, Prior* pri
   SolveResult out;
   out.iterations = std::max(0, static_cast<int>(summary.iterations.size()) - 1);
   out.features_used = static_cast<int>(depth_blocks_.size());
+  out.observations_behind = observations_behind_;
   out.usable = summary.IsSolutionUsable();
   return out;
 }

@@ -44,6 +44,9 @@ struct SolveResult {
   int iterations = 0;
   int features_used = 0;
   bool usable = false;  ///< Ceres reported a usable solution
+  /// Observations left out because the point was not in front of their
+  /// camera at the window's current estimate.
+  int observations_behind = 0;
 };
 
 class WindowProblem {
@@ -54,7 +57,10 @@ class WindowProblem {
   /// Factors of slots 0..count-1: IMU factors between consecutive slots
   /// that have an IMU link, and the reprojection factors of every track
   /// with a depth, at least two observations and an anchor at least two
-  /// slots before the newest.
+  /// slots before the newest. An observation whose point is not in front
+  /// of its camera at the current estimate is left out (counted in
+  /// SolveResult::observations_behind); a track with none left gets no
+  /// depth block.
   void build(std::vector<Slot>& slots, int count, FeatureTracks& tracks);
 
   /// Solves with the prior (if any); without a prior slot 0's pose is held
@@ -86,6 +92,7 @@ class WindowProblem {
   std::unique_ptr<ceres::LossFunction> loss_;
   std::vector<Residual> residuals_;
   std::vector<double*> depth_blocks_;
+  int observations_behind_ = 0;
 };
 
 /// After the window slid one slot down (slots k >= first_moved took the

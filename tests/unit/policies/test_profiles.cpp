@@ -1,5 +1,6 @@
 // The CRVIOS profiles name region_init's tables fitted from sweeps of the
-// estimators themselves (msckf-fitted-stand, vins-fitted-stand; policies/README.md) and
+// estimators themselves (msckf-fitted-stand, vins-fitted-stand, okvis-fitted-stand;
+// policies/README.md) and
 // carry valid parameters for the two online policies.
 #include <doctest/doctest.h>
 
@@ -105,5 +106,46 @@ TEST_CASE("CRVIOS profiles: region_init, agility_dropper, delta_thresholds in or
   }
   for (const char* name : {"msckf-baseline-i3.json", "msckf-baseline-rpi4.json", "msckf-baseline-stress.json",
                            "vins-baseline-i3.json", "vins-baseline-rpi4.json", "vins-baseline-stress.json"})
+    CHECK(profile(name)["policies"].empty());
+}
+
+TEST_CASE("okvis CRVIOS profiles: region_init then agility_dropper, no delta_thresholds; i3 initial values") {
+  for (const char* name : {"okvis-crvios-i3.json", "okvis-crvios-rpi4.json", "okvis-crvios-stress.json"}) {
+    CAPTURE(name);
+    const auto j = profile(name);
+    // As the paper runs OKVIS: every parameter fixed at start, only frames
+    // dropped online.
+    REQUIRE(j["policies"].size() == 2);
+    CHECK(j["policies"][0]["plugin"] == "region_init");
+    CHECK(j["policies"][1]["plugin"] == "agility_dropper");
+    CHECK(j["policies"][0]["config"] == nlohmann::json{{"table", "okvis-fitted-stand"}});
+    test::Estimator e;  // 2 x 1.7 GHz
+    e.id = "okvis";
+    // Defaults other than the table's outputs, so that each output shows up
+    // as a change.
+    e.params = {test::param("frontend.max_features", 20, 400, 200, true, true),
+                test::param("backend.keyframe_window", 2, 20, 7, true, false),
+                test::param("backend.imu_window", 1, 20, 5, true, false),
+                test::param("backend.max_iterations", 1, 20, 10, true, false)};
+    e.reset_values();
+    auto region = from_section<crvios::policies::RegionInit>(j["policies"][0]);
+    auto agility = from_section<crvios::policies::AgilityDropper>(j["policies"][1]);
+    test::Decision a, b;
+    const crvios_policy_context ctx = e.context();
+    REQUIRE(region->on_start(ctx, a.d) == CRVIOS_OK);
+    REQUIRE(agility->on_start(ctx, b.d) == CRVIOS_OK);
+    double phi = 0, keyframes = 0, imu_frames = 0, lambda = 0;
+    CHECK(a.has_change("frontend.max_features", &phi));
+    CHECK(a.has_change("backend.keyframe_window", &keyframes));
+    CHECK(a.has_change("backend.imu_window", &imu_frames));
+    CHECK(a.has_change("backend.max_iterations", &lambda));
+    // okvis-fitted-stand's R2 choice, the same on every board of its sweep
+    // and the same as okvis-fitted-ext's: Phi 150, W_kf 5, W_t 3, Lambda 3.
+    CHECK(phi == 150);
+    CHECK(keyframes == 5);
+    CHECK(imu_frames == 3);
+    CHECK(lambda == 3);
+  }
+  for (const char* name : {"okvis-baseline-i3.json", "okvis-baseline-rpi4.json", "okvis-baseline-stress.json"})
     CHECK(profile(name)["policies"].empty());
 }

@@ -146,6 +146,16 @@ TEST_CASE("okvis CRVIOS profiles: region_init then agility_dropper, no delta_thr
     CHECK(imu_frames == 3);
     CHECK(lambda == 3);
   }
+  // The offline profiles carry the band fitted for okvis (okvis-band-fit.json):
+  // the other estimators' 21/24 dropped 41 % of its frames.
+  for (const char* name : {"okvis-crvios-i3.json", "okvis-crvios-rpi4.json"}) {
+    CAPTURE(name);
+    const auto params = profile(name)["policies"][1]["params"];
+    CHECK(params["n_processed_min"] == 27);
+    CHECK(params["n_processed_max"] == 30);
+    CHECK(params["l_i"] == 40);
+    CHECK(params["kappa_0_f"] == 0);
+  }
   for (const char* name : {"okvis-baseline-i3.json", "okvis-baseline-rpi4.json", "okvis-baseline-stress.json"})
     CHECK(profile(name)["policies"].empty());
 }

@@ -86,6 +86,28 @@ Verdict check_policy_determinism(const PluginRef& ref, const Options& options) {
                    std::to_string(ra.dropped) + " drops, " + std::to_string(ra.changes) + " parameter changes)");
 }
 
+Verdict check_policy_context_sizes(const PluginRef& ref, const Options& options) {
+  auto lib = load_library(ref.path);
+  Findings f;
+  std::string summary;
+  for (const uint32_t size : {CRVIOS_FRAME_CONTEXT_SIZE_V1, static_cast<uint32_t>(sizeof(crvios_frame_context))}) {
+    auto p = make_policy(*lib, ref.id);
+    Findings one;
+    const DriveResult r = drive_policy(p, canonical_estimator(), options, one, true, {}, true, size);
+    size_t failed = 0;
+    for (const std::string& line : r.log)
+      if (line.find(" status=" + std::to_string(CRVIOS_OK) + " ") == std::string::npos &&
+          line.find(" status=" + std::to_string(CRVIOS_ERR_BUFFER_TOO_SMALL) + " ") == std::string::npos)
+        ++failed;
+    const std::string which = size == CRVIOS_FRAME_CONTEXT_SIZE_V1 ? "an older host's context (" : "the full context (";
+    if (one.failed()) f.fail(which + std::to_string(size) + " bytes): " + one.verdict("").message);
+    if (failed > 0) f.fail(which + std::to_string(size) + " bytes): " + std::to_string(failed) + " calls did not answer OK");
+    summary += (summary.empty() ? "" : "; ") + which + std::to_string(size) + " bytes): " + std::to_string(r.frames) +
+               " frames, " + std::to_string(r.dropped) + " drops";
+  }
+  return f.verdict("decides on frame contexts of both sizes: " + summary);
+}
+
 Verdict check_policy_requested_params(const PluginRef& ref, const Options& options) {
   auto lib = load_library(ref.path);
   Findings f;

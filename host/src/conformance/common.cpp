@@ -95,6 +95,7 @@ constexpr FakeRange kCanonicalRanges[] = {
     {CRVIOS_PARAM_BACKEND_WINDOW_SIZE, "window size", true, false, 4, 40, 20},
     {CRVIOS_PARAM_BACKEND_KEYFRAME_WINDOW, "keyframe window", true, false, 2, 20, 5},
     {CRVIOS_PARAM_BACKEND_IMU_WINDOW, "imu window", true, false, 1, 10, 3},
+    {CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL, "solve interval", true, true, 1, 10, 1},
 };
 /// For a canonical id added to params.h without a range above: the fake
 /// still declares it, so that policies meet the whole vocabulary.

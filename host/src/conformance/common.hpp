@@ -90,6 +90,7 @@ Verdict check_estimator_bad_input(const PluginRef& ref, const Options& options, 
 Verdict check_policy_lifecycle(const PluginRef& ref, const Options& options);
 Verdict check_policy_determinism(const PluginRef& ref, const Options& options);
 Verdict check_policy_requested_params(const PluginRef& ref, const Options& options);
+Verdict check_policy_context_sizes(const PluginRef& ref, const Options& options);
 Verdict check_policy_bad_inputs(const PluginRef& ref, const Options& options);
 Verdict check_policy_initializing_drop(const PluginRef& ref, const Options& options);
 

@@ -198,7 +198,8 @@ class FakeTarget : public plugin_host::ParamTarget {
 }  // namespace
 
 DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, const Options& options, Findings& f,
-                         bool check_requests, const std::function<void(size_t)>& between, bool do_start) {
+                         bool check_requests, const std::function<void(size_t)>& between, bool do_start,
+                         uint32_t context_size) {
   constexpr double kSeconds = 12.0;
   constexpr uint64_t kInitializingFrames = 10;
   DriveResult r;
@@ -231,7 +232,7 @@ DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, cons
     r.changes += chain.stats().param_changes_applied;
   }
   target.started = true;
-  int64_t last_cpu = -1;
+  int64_t last_cpu = -1, last_busy = -1;
   int64_t next_resource_ns = s.t0_ns();
   for (const SyntheticStream::Item& item : s.items()) {
     if (!item.is_frame) {
@@ -255,6 +256,12 @@ DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, cons
     frame.frame_index = index;
     frame.estimator_status = index < kInitializingFrames ? CRVIOS_TRACKING_INITIALIZING : CRVIOS_TRACKING_OK;
     frame.last_frame_cpu_ns = last_cpu;
+    frame.context_size = context_size;
+    frame.queue_capacity = 3;
+    frame.frames_waiting = index % 7 == 3 ? 1 : 0;
+    frame.frame_period_ns = 50000000;
+    frame.last_frame_busy_ns = last_busy;
+    frame.last_pose_latency_ns = last_busy;
     const size_t applied_before = chain.stats().param_changes_applied;
     const plugin_host::ChainDecision d = chain.decide(frame);
     const plugin_host::PolicyAnswer& answer = d.answers[0];
@@ -269,6 +276,8 @@ DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, cons
       ++r.dropped;
     } else {
       last_cpu = 8000000 + static_cast<int64_t>(index % 5) * 1000000;
+      const double t = static_cast<double>(frame.t_ns - s.t0_ns()) * 1e-9;
+      last_busy = last_cpu * (t >= 4.0 && t < 8.0 ? 10 : 1);
     }
     if (between) between(item.index);
   }

@@ -51,8 +51,11 @@ struct DriveResult {
   std::vector<std::string> log;
   size_t frames = 0, dropped = 0, drops_while_initializing = 0, changes = 0;
 };
+/// The frame contexts carry the real-time fields of a 3-frame queue whose
+/// estimator is slowed ten times from 4 s to 8 s, sent with `context_size`
+/// (an older host's: CRVIOS_FRAME_CONTEXT_SIZE_V1).
 DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, const Options& options, Findings& f,
                          bool check_requests, const std::function<void(size_t)>& between = {},
-                         bool do_start = true);
+                         bool do_start = true, uint32_t context_size = sizeof(crvios_frame_context));
 
 }  // namespace crvios::conformance

@@ -89,6 +89,7 @@ const std::vector<PluginCheck>& plugin_checks() {
       {"policy.lifecycle", true, CRVIOS_KIND_POLICY, &check_policy_lifecycle},
       {"policy.determinism", true, CRVIOS_KIND_POLICY, &check_policy_determinism},
       {"policy.requested_params", true, CRVIOS_KIND_POLICY, &check_policy_requested_params},
+      {"policy.context_sizes", true, CRVIOS_KIND_POLICY, &check_policy_context_sizes},
       {"policy.bad_inputs", true, CRVIOS_KIND_POLICY, &check_policy_bad_inputs},
       {"policy.initializing_drop", false, CRVIOS_KIND_POLICY, &check_policy_initializing_drop},
   };

@@ -104,7 +104,7 @@ ChainDecision PolicyChain::decide(const ChainFrame& frame) {
   out.kappa_f = kappa_f_;
   out.kappa_p = kappa_p_;
   crvios_frame_context context{};
-  context.struct_size = sizeof context;
+  context.struct_size = frame.context_size;
   context.estimator_status = frame.estimator_status;
   context.t_ns = frame.t_ns;
   context.frame_index = frame.frame_index;
@@ -113,6 +113,13 @@ ChainDecision PolicyChain::decide(const ChainFrame& frame) {
   context.estimator_param_count = static_cast<uint32_t>(params_.size());
   context.estimator_values = values_.data();
   context.last_frame_cpu_ns = frame.last_frame_cpu_ns;
+  if (frame.context_size >= CRVIOS_FRAME_CONTEXT_SIZE_V2) {
+    context.frames_waiting = frame.frames_waiting;
+    context.queue_capacity = frame.queue_capacity;
+    context.last_pose_latency_ns = frame.last_pose_latency_ns;
+    context.frame_period_ns = frame.frame_period_ns;
+    context.last_frame_busy_ns = frame.last_frame_busy_ns;
+  }
 
   // Every policy decides before anything is applied, on the same context.
   bool requested = false;

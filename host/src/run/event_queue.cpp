@@ -22,6 +22,7 @@ bool EventQueue::push_frame_or_lose(QueueItem item, size_t capacity) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (frames_waiting_ < capacity) {
+      item.depth = frames_waiting_;
       ++frames_waiting_;
       items_.push_back(std::move(item));
       accepted = true;
@@ -63,6 +64,29 @@ QueueItem EventQueue::pop() {
   }
   changed_.notify_all();
   return item;
+}
+
+size_t EventQueue::frames_queued() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return frames_waiting_;
+}
+
+std::vector<int64_t> EventQueue::frame_times_until(const std::function<bool(int64_t)>& past, size_t cap) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  std::vector<int64_t> times;
+  changed_.wait(lock, [&] {
+    times.clear();
+    if (aborted_) return true;
+    for (const QueueItem& item : items_) {
+      if (item.kind == QueueItem::Kind::End) return true;
+      if (!is_frame(item)) continue;
+      if (past(item.event.t_ns)) return true;
+      times.push_back(item.event.t_ns);
+      if (times.size() >= cap) return true;
+    }
+    return false;
+  });
+  return times;
 }
 
 void EventQueue::abort() {

@@ -6,7 +6,9 @@
 #include <condition_variable>
 #include <cstddef>
 #include <deque>
+#include <functional>
 #include <mutex>
+#include <vector>
 
 #include "crvios/host/run/player.hpp"
 
@@ -17,6 +19,10 @@ struct QueueItem {
   Kind kind = Kind::End;
   SensorEvent event;     ///< Event; Lost: t_ns and frame_index only
   size_t waiting = 0;    ///< Lost: frames that were waiting
+  /// Wall-clock real time: when the frame was queued (steady clock ns) and
+  /// how many frames were waiting then.
+  int64_t arrival_ns = 0;
+  size_t depth = 0;
 };
 
 class EventQueue {
@@ -31,6 +37,13 @@ class EventQueue {
   bool push_frame_waiting(QueueItem item, size_t capacity);
   /// Takes the oldest item, waiting for one; End once aborted.
   QueueItem pop();
+  /// Frames queued now.
+  size_t frames_queued() const;
+  /// The sequence times of the queued frames, oldest first, up to the first
+  /// for which `past(t_ns)` holds (not included) or `cap` of them. Waits
+  /// until that list is final: such a frame queued, `cap` listed, the end
+  /// queued, or abort. The reader must be able to queue `cap` frames.
+  std::vector<int64_t> frame_times_until(const std::function<bool(int64_t)>& past, size_t cap);
   /// Makes every waiter return; later pops give End.
   void abort();
   bool aborted() const;

@@ -47,6 +47,11 @@ std::string tracking_status_name(uint32_t status) {
 
 namespace {
 
+/// Virtual clock: frames the reader may queue beyond queue_size, so that the
+/// estimator thread can see which frames arrive while it is busy (their
+/// images are decoded only when processed).
+constexpr size_t kVirtualLookahead = 32;
+
 plugin_host::EstimatorInstance& present(plugin_host::EstimatorInstance& estimator) {
   if (!estimator) throw PluginError("player: no estimator");
   return estimator;
@@ -141,6 +146,7 @@ class PlayerLoop {
 
   /// The estimator thread.
   void consume(EventQueue& queue) {
+    queue_ = &queue;
     try {
       if (p_.monitor_ != nullptr) stats_.pinned = p_.monitor_->pin_current_thread();
       // Restarted workers inherit it from this thread; the first one was made before.
@@ -155,7 +161,12 @@ class PlayerLoop {
           imu(item.event.imu);
         } else if (virtual_realtime()) {
           virtual_arrival(item);
+        } else if (p_.config_.mode == profile::PlayerMode::Realtime) {
+          arrival_ = Arrival{true, item.arrival_ns, 0, static_cast<int64_t>(item.depth),
+                             static_cast<uint32_t>(queue.frames_queued())};
+          frame(item.event);
         } else {
+          arrival_ = Arrival{};
           frame(item.event);
         }
         if (link_ != nullptr) worker_imu_refusals();
@@ -194,8 +205,7 @@ class PlayerLoop {
       virtual_origin_ns_ = t_ns;
       virtual_free_ns_ = t_ns;
     }
-    const int64_t arrival =
-        virtual_origin_ns_ + std::llround(static_cast<double>(t_ns - virtual_origin_ns_) / p_.config_.rate);
+    const int64_t arrival = virtual_arrival_of(t_ns);
     while (!virtual_starts_.empty() && virtual_starts_.front() <= arrival) virtual_starts_.pop_front();
     if (virtual_starts_.size() >= p_.config_.queue_size) {
       item.kind = QueueItem::Kind::Lost;
@@ -205,13 +215,41 @@ class PlayerLoop {
       return;
     }
     const int64_t start = std::max(arrival, virtual_free_ns_);
+    const int64_t depth = static_cast<int64_t>(virtual_starts_.size());
     virtual_starts_.push_back(start);
+    arrival_ = Arrival{true, arrival, start, depth, frames_behind(start)};
     stats_.max_lag_seconds = std::max(stats_.max_lag_seconds, static_cast<double>(start - arrival) * 1e-9);
     virtual_now_ns_ = std::max(virtual_now_ns_, start);
     virtual_busy_ns_ = 0;
     frame(item.event);
     virtual_free_ns_ = start + virtual_busy_ns_;
     stats_.virtual_seconds = static_cast<double>(virtual_free_ns_ - virtual_origin_ns_) * 1e-9;
+  }
+
+  /// Virtual clock: the frames waiting behind the one the estimator takes at
+  /// `start`: those arriving by then that the queue accepts. Each frame
+  /// arriving before `start` finds the accepted frames that have not
+  /// started (all that arrived after this one, none of which starts before
+  /// it) and is lost when queue_size of them wait, as virtual_arrival will
+  /// find. The frames are read from the reader's queue, which the count
+  /// waits for, so it does not depend on how far the reader thread is ahead;
+  /// past kVirtualLookahead frames it is a lower bound.
+  uint32_t frames_behind(int64_t start) {
+    const std::vector<int64_t> times = queue_->frame_times_until(
+        [&](int64_t t) { return virtual_arrival_of(t) > start; }, p_.config_.queue_size + kVirtualLookahead);
+    size_t accepted = 0;
+    for (int64_t t : times) {
+      const int64_t at = virtual_arrival_of(t);
+      const size_t earlier = static_cast<size_t>(
+          std::count_if(virtual_starts_.begin(), virtual_starts_.end(), [&](int64_t s) { return s > at; }));
+      if (earlier + accepted < p_.config_.queue_size) ++accepted;
+    }
+    return static_cast<uint32_t>(accepted);
+  }
+
+  /// When a frame of sequence time t_ns arrives on the virtual clock.
+  int64_t virtual_arrival_of(int64_t t_ns) const {
+    return virtual_origin_ns_ + std::llround(static_cast<double>(t_ns - virtual_origin_ns_) / p_.config_.rate);
   }
 
   bool virtual_realtime() const {
@@ -264,6 +302,7 @@ class PlayerLoop {
     record.frame_index = item.event.frame_index;
     record.outcome = FrameOutcome::Lost;
     record.reason = "queue full (" + std::to_string(item.waiting) + " frames waiting)";
+    record.queue_depth = static_cast<int64_t>(item.waiting);
     record.status = status_;
     record.kappa_f = p_.chain_.kappa_f();
     record.kappa_p = p_.chain_.kappa_p();
@@ -285,8 +324,19 @@ class PlayerLoop {
     record.frame_index = event.frame_index;
     note_frame_time(event.t_ns);
 
-    const ChainDecision decision =
-        p_.chain_.decide(plugin_host::ChainFrame{event.t_ns, event.frame_index, status_, last_frame_cpu_ns_});
+    const auto taken = std::chrono::steady_clock::now();
+    plugin_host::ChainFrame chain_frame{event.t_ns, event.frame_index, status_, last_frame_cpu_ns_};
+    chain_frame.frame_period_ns =
+        p_.config_.frame_rate_hz > 0 ? std::llround(1e9 / (p_.config_.frame_rate_hz * p_.config_.rate)) : 0;
+    if (arrival_.realtime) {
+      chain_frame.frames_waiting = arrival_.waiting;
+      chain_frame.queue_capacity = static_cast<uint32_t>(p_.config_.queue_size);
+      chain_frame.last_pose_latency_ns = last_pose_latency_ns_;
+      chain_frame.last_frame_busy_ns = last_frame_busy_ns_;
+    }
+    chain_frame.context_size = p_.config_.frame_context_size;
+    record.queue_depth = arrival_.depth;
+    const ChainDecision decision = p_.chain_.decide(chain_frame);
     record.kappa_f = decision.kappa_f;
     record.kappa_p = decision.kappa_p;
     record.diagnostics = decision.diagnostics;
@@ -308,14 +358,37 @@ class PlayerLoop {
       record.reason = "images not loaded: " + load_error;
       ++stats_.frames_failed;
     } else {
+      pose_output_ = false;
       cpu_ns = process(event, record);
       fate = record.outcome == FrameOutcome::Processed ? FrameFate::Processed : FrameFate::Refused;
+      if (arrival_.realtime) timed(event.t_ns, taken, record);
     }
     record.status = status_;
     p_.chain_.finish(decision, fate);
     if (recovering_ && !(link_ != nullptr && link_->failure())) recovered(record);
     if (divergence_) diverged(record);
     after_frame(record, event.t_ns, cpu_ns);
+  }
+
+  /// Real time, after a frame went to the estimator: how long it kept the
+  /// estimator busy and, when it gave a pose, that pose's latency, both on
+  /// the player's clock.
+  void timed(int64_t t_ns, std::chrono::steady_clock::time_point taken, FrameRecord& record) {
+    const auto now = std::chrono::steady_clock::now();
+    const int64_t wall_busy = std::chrono::duration_cast<std::chrono::nanoseconds>(now - taken).count();
+    last_frame_busy_ns_ = virtual_realtime() ? virtual_busy_ns_ : wall_busy;
+    if (!pose_output_) return;
+    const int64_t latency = virtual_realtime()
+                                ? arrival_.start_ns + virtual_busy_ns_ - arrival_.arrival_ns
+                                : std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count() -
+                                      arrival_.arrival_ns;
+    record.pose_latency_ns = latency;
+    last_pose_latency_ns_ = latency;
+    stats_.pose_latencies_ns.push_back(latency);
+    if (last_pose_t_ns_)
+      stats_.max_pose_gap_seconds =
+          std::max(stats_.max_pose_gap_seconds, static_cast<double>(t_ns - *last_pose_t_ns_) * 1e-9);
+    last_pose_t_ns_ = t_ns;
   }
 
   /// The frame's state diverged: notes it in the record, the log and the
@@ -469,8 +542,10 @@ class PlayerLoop {
       status_ = state.status;
       // A diverged pose is not written to the trajectory: it is no estimate.
       if (rc >= 0) divergence_ = detector_.check(state, event.t_ns, event.frame_index);
-      if (rc >= 0 && !divergence_ && (state.flags & CRVIOS_STATE_POSE_VALID) != 0 && p_.observer_ != nullptr)
-        p_.observer_->on_pose(state);
+      if (rc >= 0 && !divergence_ && (state.flags & CRVIOS_STATE_POSE_VALID) != 0) {
+        pose_output_ = true;
+        if (p_.observer_ != nullptr) p_.observer_->on_pose(state);
+      }
       // An estimator that (re)initializes starts a world frame of its own:
       // no step is measured from a pose before it, nor from one during it.
       if (state.status == CRVIOS_TRACKING_INITIALIZING) detector_.restart();
@@ -503,6 +578,20 @@ class PlayerLoop {
   int64_t worker_cpu_ns_done_ = 0;  ///< of the workers replaced so far
   uint64_t last_frame_index_ = 0;
   std::exception_ptr failure_;
+  EventQueue* queue_ = nullptr;
+  /// How the frame in hand reached the estimator.
+  struct Arrival {
+    bool realtime = false;
+    int64_t arrival_ns = 0;  ///< on the player's clock (wall: steady clock ns)
+    int64_t start_ns = 0;    ///< virtual clock: when the estimator took it
+    int64_t depth = -1;      ///< frames waiting at its arrival
+    uint32_t waiting = 0;    ///< frames queued behind it as the estimator takes it
+  };
+  Arrival arrival_;
+  bool pose_output_ = false;  ///< the frame in hand gave a pose
+  int64_t last_pose_latency_ns_ = -1;
+  int64_t last_frame_busy_ns_ = -1;
+  std::optional<int64_t> last_pose_t_ns_;
 };
 
 PlayerStats Player::run(SensorSource& source) {
@@ -536,8 +625,13 @@ PlayerStats Player::run(SensorSource& source) {
       if (item.event.kind == SensorEvent::Kind::Imu) {
         queue.push(std::move(item));
       } else if (config_.mode == profile::PlayerMode::Realtime && !config_.virtual_clock) {
+        item.arrival_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                              std::chrono::steady_clock::now().time_since_epoch())
+                              .count();
         queue.push_frame_or_lose(std::move(item), config_.queue_size);
-      } else if (!queue.push_frame_waiting(std::move(item), config_.queue_size)) {
+      } else if (!queue.push_frame_waiting(std::move(item), config_.mode == profile::PlayerMode::Realtime
+                                                                 ? config_.queue_size + kVirtualLookahead
+                                                                 : config_.queue_size)) {
         break;
       }
     }

@@ -1,5 +1,6 @@
 #include "crvios/host/run/run.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <system_error>
@@ -16,6 +17,7 @@
 #include "crvios/host/run/run_log.hpp"
 #include "run/euroc_source.hpp"
 
+#include <crvios/core/stats/percentile.hpp>
 #include <crvios/core/time/cpu_clock.hpp>
 
 namespace crvios::run {
@@ -37,6 +39,20 @@ namespace {
 
 json divergence_json(const DivergenceEvent& e) {
   return json{{"t_ns", e.t_ns}, {"frame_index", e.frame_index}, {"criterion", e.criterion}, {"reason", e.reason}};
+}
+
+/// Real time: the output poses' latencies (ms) and the longest gap between poses.
+json latency_json(const PlayerStats& s) {
+  std::vector<double> ms;
+  ms.reserve(s.pose_latencies_ns.size());
+  for (int64_t ns : s.pose_latencies_ns) ms.push_back(static_cast<double>(ns) * 1e-6);
+  json out{{"poses", ms.size()}, {"max_pose_gap_s", s.max_pose_gap_seconds}};
+  if (ms.empty()) return out;
+  out["p50_ms"] = core::percentile(ms, 0.50);
+  out["p95_ms"] = core::percentile(ms, 0.95);
+  out["p99_ms"] = core::percentile(ms, 0.99);
+  out["max_ms"] = *std::max_element(ms.begin(), ms.end());
+  return out;
 }
 
 json restart_json(const EstimatorRestart& r) {
@@ -327,6 +343,7 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
     summary["virtual_seconds"] = s.virtual_seconds;
     summary["max_lag_seconds"] = s.max_lag_seconds;
   }
+  if (profile.player.mode == profile::PlayerMode::Realtime) summary["pose_latency"] = latency_json(s);
   summary["cpu_seconds"] = cpu_seconds;
   summary["cpu_usage_percent"] = sequence_seconds > 0 ? cpu_seconds / sequence_seconds * 100.0 : 0.0;
   summary["estimator_cpu_seconds"] = s.estimator_cpu_seconds + s.worker_cpu_seconds;

@@ -34,8 +34,8 @@ const std::vector<std::string>& frame_log_leading_columns() {
 }
 
 const std::vector<std::string>& frame_log_trailing_columns() {
-  static const std::vector<std::string> columns = {"changes", "chi", "process_usage", "stress_active",
-                                                   "diagnostics"};
+  static const std::vector<std::string> columns = {"changes",     "chi",        "process_usage", "stress_active",
+                                                   "queue_depth", "latency_ns", "diagnostics"};
   return columns;
 }
 
@@ -107,6 +107,8 @@ std::string RunLog::format_row(const FrameRecord& r) {
   add(r.has_resource ? number_text(r.resource.core_usage_percent) : std::string());
   add(r.has_resource ? number_text(r.resource.process_usage_percent) : std::string());
   add(r.stress_active ? "1" : "0");
+  add(r.queue_depth >= 0 ? std::to_string(r.queue_depth) : std::string());
+  add(r.pose_latency_ns >= 0 ? std::to_string(r.pose_latency_ns) : std::string());
   add(csv_field(r.diagnostics));
   return row;
 }

@@ -68,14 +68,23 @@ extern "C" {
 #define CRVIOS_PARAM_BACKEND_KEYFRAME_WINDOW "backend.keyframe_window"
 #define CRVIOS_PARAM_BACKEND_IMU_WINDOW "backend.imu_window"
 
+/* The back-end solves (optimizes its window, or updates its filter) on
+ * every n-th frame it is given; the frames between get the newest state
+ * propagated by the IMU. A count of frames given, not a rate, so that it
+ * composes with frames a policy drops. Integer, >= 1, frames. Online: the
+ * deadline policy raises it under load, the cheapest lever of an optimizer
+ * (VINS-Mono's back-end runs at half the camera rate on EuRoC). */
+#define CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL "backend.solve_interval"
+
 /* The canonical ids in their logging order, for iteration. */
-#define CRVIOS_CANONICAL_PARAM_COUNT 8
+#define CRVIOS_CANONICAL_PARAM_COUNT 9
 #define CRVIOS_CANONICAL_PARAM_IDS                                                            \
   {                                                                                           \
     CRVIOS_PARAM_FRONTEND_MAX_FEATURES, CRVIOS_PARAM_FRONTEND_GRID_ROWS,                     \
         CRVIOS_PARAM_FRONTEND_GRID_COLS, CRVIOS_PARAM_FRONTEND_IMAGE_SCALE,                  \
         CRVIOS_PARAM_BACKEND_MAX_ITERATIONS, CRVIOS_PARAM_BACKEND_WINDOW_SIZE,               \
-        CRVIOS_PARAM_BACKEND_KEYFRAME_WINDOW, CRVIOS_PARAM_BACKEND_IMU_WINDOW                \
+        CRVIOS_PARAM_BACKEND_KEYFRAME_WINDOW, CRVIOS_PARAM_BACKEND_IMU_WINDOW,               \
+        CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL                                                   \
   }
 
 #define CRVIOS_PARAM_REAL 0u

@@ -19,6 +19,7 @@
 #ifndef CRVIOS_POLICY_H
 #define CRVIOS_POLICY_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "params.h"
@@ -57,7 +58,29 @@ typedef struct crvios_frame_context {
   uint32_t reserved;
   const double* estimator_values;     /* current values, order of the context */
   int64_t last_frame_cpu_ns;          /* CPU time of the last processed frame, -1 if none */
+  /* Appended: the real-time fields. An older host does not send them:
+   * read them only when struct_size >= CRVIOS_FRAME_CONTEXT_SIZE_V2
+   * (crvios_frame_context_has_realtime). Times are on the player's clock:
+   * the wall clock, or the virtual clock of a virtual-clock run. */
+  uint32_t frames_waiting;            /* frames queued behind this one as the estimator takes it */
+  uint32_t queue_capacity;            /* frames that may wait before one is lost; 0 offline
+                                         (the reader waits, nothing is lost, no deadline) */
+  int64_t last_pose_latency_ns;       /* from the arrival of the last frame with a pose to that
+                                         pose's output; -1 if none yet or offline */
+  int64_t frame_period_ns;            /* nominal time between frames on the player's clock */
+  int64_t last_frame_busy_ns;         /* how long the last processed frame kept the estimator
+                                         busy on the player's clock; -1 if none or offline */
 } crvios_frame_context;
+
+/* The size of crvios_frame_context before the real-time fields were
+ * appended, and with them. */
+#define CRVIOS_FRAME_CONTEXT_SIZE_V1 ((uint32_t)offsetof(crvios_frame_context, frames_waiting))
+#define CRVIOS_FRAME_CONTEXT_SIZE_V2 ((uint32_t)(offsetof(crvios_frame_context, last_frame_busy_ns) + sizeof(int64_t)))
+
+/* Whether the context carries the real-time fields. */
+static inline int crvios_frame_context_has_realtime(const crvios_frame_context* frame) {
+  return frame != NULL && frame->struct_size >= CRVIOS_FRAME_CONTEXT_SIZE_V2;
+}
 
 /* A diagnostic value a policy reports for the run log ("chi", "delta"...). */
 typedef struct crvios_diagnostic {

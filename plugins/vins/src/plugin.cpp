@@ -99,8 +99,9 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     // (plugins/vins/README.md). A count, not a rate, so that it composes
     // with the frames a policy drops: a time-based gate would solve the
     // same frames with or without the agility dropper.
-    p_solve_every_ = declare_param({"vins.solve_every_n_frames", "the window solves every n-th frame it is given",
-                                    "", 1, 10, 2, true, false});
+    // Online: the deadline policy raises it under load (policies/deadline/README.md).
+    p_solve_every_ = declare_canonical(CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL,
+                                       {1, 10, 2, true, "the window solves every n-th frame it is given"});
   }
 
   int32_t on_start() override {
@@ -142,6 +143,10 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
 
   void on_param_changed(size_t index) override {
     if (!window_) return;  // before start: read in on_start
+    if (index == p_solve_every_) {
+      solve_every_ = static_cast<int>(param(index));
+      return;
+    }
     apply_frontend_change(frontend_, index, param(index), *tracker_);
   }
 

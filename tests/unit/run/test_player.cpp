@@ -376,3 +376,83 @@ TEST_CASE("real time on the virtual clock: losses follow the monitored CPU's fra
   // asserted, wall time on a loaded machine has no upper bound.
   MESSAGE("0.425 s on the virtual clock in " << stats.wall_seconds << " s of wall time");
 }
+
+TEST_CASE("real time on the virtual clock: queue depth, pose latency and what the policies are told") {
+  // As above: frames every 10 ms, 25 ms each on the monitored CPU, one may
+  // wait. Arrival a, start s, end e (ms): f0 0/0/25, f1 10/25/50, f2 lost
+  // (f1 waits), f3 30/50/75, f4 lost, f5 50/75/100 (it arrives as f3
+  // starts: f3 is not waiting any more, and f5 is waiting behind f3).
+  fakes::Instances inst(R"({"sleep_ms": 0})", {"{}"});
+  fakes::Recorder rec;
+  fakes::Monitor monitor(1000);
+  monitor.board_ns = 25000000;
+  PlayerConfig config;
+  config.mode = crvios::profile::PlayerMode::Realtime;
+  config.queue_size = 1;
+  config.virtual_clock = true;
+  config.frame_rate_hz = 100;
+  Player player(inst.estimator, inst.policies, &monitor, config, &rec);
+  fakes::DeferredSource source(12, 10000000, 3);
+  const auto stats = player.run(source);
+  REQUIRE(rec.frames.size() == 12);
+  const int64_t ms = 1000000;
+  CHECK(rec.frames[0].queue_depth == 0);
+  CHECK(rec.frames[0].pose_latency_ns == 25 * ms);
+  CHECK(rec.frames[1].queue_depth == 0);
+  CHECK(rec.frames[1].pose_latency_ns == 40 * ms);
+  CHECK(rec.frames[2].outcome == FrameOutcome::Lost);
+  CHECK(rec.frames[2].queue_depth == 1);
+  CHECK(rec.frames[2].pose_latency_ns == -1);
+  CHECK(rec.frames[3].queue_depth == 0);
+  CHECK(rec.frames[3].pose_latency_ns == 45 * ms);
+  CHECK(rec.frames[4].queue_depth == 1);
+  CHECK(rec.frames[5].pose_latency_ns == 50 * ms);
+  // Every pose is counted once, in order.
+  REQUIRE(stats.pose_latencies_ns.size() == stats.frames_processed);
+  CHECK(stats.pose_latencies_ns[0] == 25 * ms);
+  CHECK(stats.pose_latencies_ns[2] == 45 * ms);
+  CHECK(stats.max_pose_gap_seconds == doctest::Approx(0.03).epsilon(1e-9));  // f3 -> f5 ... every 20-30 ms
+  // The frame contexts: the real-time fields, each about the frame before.
+  const auto& contexts = fakes::Policy::all()[0]->contexts;
+  REQUIRE(contexts.size() == stats.frames_processed);  // lost frames are not decided on
+  CHECK(contexts[0].struct_size == sizeof(crvios_frame_context));
+  CHECK(contexts[0].queue_capacity == 1);
+  CHECK(contexts[0].frame_period_ns == 10 * ms);
+  CHECK(contexts[0].last_pose_latency_ns == -1);
+  CHECK(contexts[0].last_frame_busy_ns == -1);
+  CHECK(contexts[0].frames_waiting == 0);
+  CHECK(contexts[1].frames_waiting == 0);  // f2 arrives while f1 waits: lost, not waiting
+  CHECK(contexts[1].last_pose_latency_ns == 25 * ms);
+  CHECK(contexts[1].last_frame_busy_ns == 25 * ms);
+  CHECK(contexts[2].frames_waiting == 1);  // at f3's start f5 has just arrived
+  CHECK(contexts[2].last_pose_latency_ns == 40 * ms);
+}
+
+TEST_CASE("offline: no queue depth, no latency, and the policies are told there is no deadline") {
+  fakes::Instances inst("{}", {"{}"});
+  fakes::Recorder rec;
+  PlayerConfig config;
+  Player player(inst.estimator, inst.policies, nullptr, config, &rec);
+  fakes::Source source(5, 50000000, 2);
+  const auto stats = player.run(source);
+  REQUIRE(rec.frames.size() == 5);
+  for (const auto& f : rec.frames) {
+    CHECK(f.queue_depth == -1);
+    CHECK(f.pose_latency_ns == -1);
+  }
+  CHECK(stats.pose_latencies_ns.empty());
+  for (const auto& c : fakes::Policy::all()[0]->contexts) CHECK(c.queue_capacity == 0);
+}
+
+TEST_CASE("a player can speak to its policies as an older host would") {
+  fakes::Instances inst("{}", {"{}"});
+  PlayerConfig config;
+  config.frame_context_size = CRVIOS_FRAME_CONTEXT_SIZE_V1;
+  Player player(inst.estimator, inst.policies, nullptr, config);
+  fakes::Source source(3, 50000000, 2);
+  player.run(source);
+  for (const auto& c : fakes::Policy::all()[0]->contexts) {
+    CHECK(c.struct_size == CRVIOS_FRAME_CONTEXT_SIZE_V1);
+    CHECK_FALSE(crvios_frame_context_has_realtime(&c));
+  }
+}

@@ -26,6 +26,7 @@ constexpr Vocabulary kVocabulary[] = {
     {CRVIOS_PARAM_BACKEND_WINDOW_SIZE, "sliding window size (W)", true},
     {CRVIOS_PARAM_BACKEND_KEYFRAME_WINDOW, "keyframes in the window (W_kf)", true},
     {CRVIOS_PARAM_BACKEND_IMU_WINDOW, "most recent IMU-linked frames (W_t)", true},
+    {CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL, "the back-end solves every n-th frame given", true},
 };
 static_assert(sizeof kVocabulary / sizeof kVocabulary[0] == CRVIOS_CANONICAL_PARAM_COUNT,
               "every canonical id of params.h has an entry");

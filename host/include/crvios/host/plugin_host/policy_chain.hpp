@@ -114,6 +114,16 @@ struct ChainFrame {
   uint64_t frame_index = 0;  ///< among all incoming frames (lost ones count)
   uint32_t estimator_status = CRVIOS_TRACKING_INITIALIZING;  ///< after the previous processed frame
   int64_t last_frame_cpu_ns = -1;  ///< CPU time of the last processed frame, -1 if none
+  /// The real-time fields of crvios_frame_context (policy.h), on the
+  /// player's clock; capacity 0 offline.
+  uint32_t frames_waiting = 0;
+  uint32_t queue_capacity = 0;
+  int64_t last_pose_latency_ns = -1;
+  int64_t frame_period_ns = 0;
+  int64_t last_frame_busy_ns = -1;
+  /// The struct_size the context is sent with: the full size, or an older
+  /// host's (CRVIOS_FRAME_CONTEXT_SIZE_V1) to check a policy still decides.
+  uint32_t context_size = sizeof(crvios_frame_context);
 };
 
 /// One policy's answer at start or for a frame.

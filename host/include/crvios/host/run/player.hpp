@@ -101,6 +101,11 @@ struct FrameRecord {
   crvios_resource_sample resource{};  ///< the latest one
   bool stress_active = false;
   std::string diagnostics;  ///< the policies' diagnostics: "policy.key=value;..."
+  /// Real time: frames waiting in the queue when this one arrived; -1 offline.
+  int64_t queue_depth = -1;
+  /// Real time, a frame whose pose was output: from its arrival to the
+  /// output, on the player's clock (wall, or the virtual clock); else -1.
+  int64_t pose_latency_ns = -1;
   /// Processed frames of an estimator with crvios.stage_times/1: thread CPU
   /// ns per stage, in the order PlayerObserver::on_stages named; else empty.
   std::vector<int64_t> stage_ns;
@@ -166,6 +171,9 @@ struct PlayerConfig {
   /// isolated estimator (a worker that crashes or hangs is replaced the same
   /// way: the parameter values in force, started, fed from the next event).
   std::function<plugin_host::EstimatorInstance()> make_estimator;
+  /// The struct_size policies get crvios_frame_context with: the full size,
+  /// or CRVIOS_FRAME_CONTEXT_SIZE_V1 to play a policy as an older host would.
+  uint32_t frame_context_size = sizeof(crvios_frame_context);
 };
 
 struct PlayerStats {
@@ -189,6 +197,11 @@ struct PlayerStats {
   /// its processing, and when the estimator finished its last frame.
   double max_lag_seconds = 0;
   double virtual_seconds = 0;
+  /// Real time: every output pose's latency (FrameRecord::pose_latency_ns),
+  /// in stream order.
+  std::vector<int64_t> pose_latencies_ns;
+  /// The longest sequence time between two consecutive output poses, s.
+  double max_pose_gap_seconds = 0;
   double estimator_cpu_seconds = 0;  ///< estimator thread CPU time (IMU, frames, policies, observer)
   bool pinned = false;               ///< the estimator thread was pinned
   /// Every divergence met, in stream order; the first one marks the run diverged.

@@ -1,0 +1,211 @@
+// The deadline policy: exact decisions on a scripted load (onset, hold,
+// release), driven through the host's policy chain with the real-time fields
+// a player sends, over a fake estimator whose frame cost is known.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+
+#include "deadline.hpp"
+#include "harness.hpp"
+
+namespace {
+
+using crvios::plugin_host::ChainDecision;
+using crvios::plugin_host::ChainFrame;
+using crvios::plugin_host::FrameFate;
+
+constexpr int64_t kPeriodNs = 50000000;  // 20 Hz
+constexpr double kScale = 1.4;            // the emulated board is 1.4 times slower than this machine
+
+/// A vins-like estimator: Phi and the solve interval online.
+test::Estimator vins_like() {
+  test::Estimator e;
+  e.id = "vins";
+  e.params = {test::param(CRVIOS_PARAM_FRONTEND_MAX_FEATURES, 20, 500, 150, true, true),
+              test::param(CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL, 1, 10, 2, true, true),
+              test::param(CRVIOS_PARAM_BACKEND_WINDOW_SIZE, 4, 30, 10, true, false)};
+  e.reset_values();
+  return e;
+}
+
+crvios::sdk::Policy* make_deadline() {
+  static const char* const empty = "{}";
+  crvios_policy_config c{};
+  c.struct_size = sizeof c;
+  c.config_json = empty;
+  return new crvios::policies::Deadline(c);
+}
+
+/// Plays `frames` frames at 20 Hz; the others take `load(k)` of the core
+/// (0..1) while frame k is processed. A processed frame costs 1 ms + 20 us
+/// per feature of CPU on this machine, keeps the estimator busy for that
+/// times kScale / (1 - load), and its pose comes out then (nothing waits).
+struct Run {
+  std::string outcome;  ///< 'P' processed, 'D' dropped, per frame
+  std::vector<double> features;  ///< Phi in force for each frame
+  std::vector<std::string> reasons;
+  std::vector<double> board_cpu_ns;  ///< per frame, 0 when dropped
+};
+
+Run play(test::Estimator& e, crvios::sdk::Policy& policy, int frames, double (*load)(int),
+         uint32_t context_size = sizeof(crvios_frame_context)) {
+  test::LogicPolicy link(policy, "deadline");
+  test::Target target(e);
+  crvios::plugin_host::PolicyChain chain(target, {&link});
+  chain.start(e.cpu, 20);
+  Run run;
+  int64_t last_cpu = -1, last_busy = -1, last_latency = -1;
+  for (int k = 0; k < frames; ++k) {
+    ChainFrame f{1000000000LL + k * kPeriodNs, static_cast<uint64_t>(k), CRVIOS_TRACKING_OK, last_cpu};
+    f.frames_waiting = 0;
+    f.queue_capacity = 3;
+    f.last_pose_latency_ns = last_latency;
+    f.frame_period_ns = kPeriodNs;
+    f.last_frame_busy_ns = last_busy;
+    f.context_size = context_size;
+    const ChainDecision d = chain.decide(f);
+    const double phi = e.value(CRVIOS_PARAM_FRONTEND_MAX_FEATURES);
+    run.features.push_back(phi);
+    run.reasons.push_back(d.reason.empty() && !d.answers.empty() ? d.answers[0].decision.reason : d.reason);
+    if (d.drop) {
+      run.outcome += 'D';
+      run.board_cpu_ns.push_back(0);
+      chain.finish(d, FrameFate::Dropped);
+      continue;
+    }
+    run.outcome += 'P';
+    last_cpu = std::llround(1e6 + 2e4 * phi);
+    last_busy = std::llround(static_cast<double>(last_cpu) * kScale / (1.0 - load(k)));
+    last_latency = last_busy;
+    run.board_cpu_ns.push_back(static_cast<double>(last_cpu) * kScale);
+    chain.finish(d, FrameFate::Processed);
+  }
+  return run;
+}
+
+/// 88 % from frame 100 (5 s) to frame 199, as the stress profiles' windows.
+double stress(int k) { return k >= 100 && k < 200 ? 0.88 : 0.0; }
+double quiet(int) { return 0.0; }
+
+}  // namespace
+
+TEST_CASE("deadline: onset, hold and release under a scripted load") {
+  test::Estimator e = vins_like();
+  std::unique_ptr<crvios::sdk::Policy> policy(make_deadline());
+  const Run run = play(e, *policy, 300, stress);
+
+  // Before the load: every frame, at the full setting.
+  CHECK(run.outcome.substr(0, 101) == std::string(101, 'P'));
+  for (int k = 0; k <= 101; ++k) CHECK(run.features[static_cast<size_t>(k)] == 150);
+  // Frame 100 is the first the load slows (46.7 ms on the board); the policy
+  // sees it at frame 101, drops that frame at once and processes every
+  // second frame from 102 at Phi 113 (rung 1: 3.26 ms here, 38.0 ms under
+  // the load, within the 41.7 ms of two periods' budget, (95 - 2 - 88) / 12
+  // of the time), for as long as the load lasts.
+  CHECK(run.outcome[101] == 'D');
+  CHECK(run.reasons[101].rfind("deadline: budget: 1 frame in 2", 0) == 0);
+  std::string loaded;
+  for (int k = 102; k < 200; ++k) loaded += (k % 2 == 0 ? 'P' : 'D');
+  CHECK(run.outcome.substr(102, 98) == loaded);
+  for (int k = 102; k < 241; k += 2) CHECK(run.features[static_cast<size_t>(k)] == 113);
+  // chi's 1 s means (88 % + the estimator's share of the board) under chi_T
+  // = 95 from the first full second of the load on.
+  for (int second = 1; second < 5; ++second) {
+    double busy = 0;
+    for (int k = 100 + 20 * second; k < 120 + 20 * second; ++k) busy += run.board_cpu_ns[static_cast<size_t>(k)];
+    CHECK(88.0 + 100.0 * busy / 1e9 < 95.0);
+  }
+  // The load ends at frame 200: frame 201 sees it; the policy climbs back
+  // only after hold_s (2 s) of the better plan fitting with margin, at frame
+  // 241, straight to rung 0 and every frame.
+  std::string released;
+  for (int k = 200; k < 241; ++k) released += (k % 2 == 0 ? 'P' : 'D');
+  CHECK(run.outcome.substr(200, 41) == released);
+  CHECK(run.outcome.substr(241) == std::string(59, 'P'));
+  CHECK(run.features[241] == 150);
+  CHECK(run.features[240] == 113);
+}
+
+TEST_CASE("deadline: without load it changes nothing") {
+  test::Estimator e = vins_like();
+  std::unique_ptr<crvios::sdk::Policy> policy(make_deadline());
+  const Run run = play(e, *policy, 200, quiet);
+  CHECK(run.outcome == std::string(200, 'P'));
+  for (double phi : run.features) CHECK(phi == 150);
+  CHECK(e.value(CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL) == 2);
+}
+
+TEST_CASE("deadline: the same calls give the same decisions") {
+  test::Estimator a = vins_like(), b = vins_like();
+  std::unique_ptr<crvios::sdk::Policy> pa(make_deadline()), pb(make_deadline());
+  const Run ra = play(a, *pa, 300, stress), rb = play(b, *pb, 300, stress);
+  CHECK(ra.outcome == rb.outcome);
+  CHECK(ra.features == rb.features);
+}
+
+TEST_CASE("deadline: from an older host (no real-time fields) it decides and never drops") {
+  test::Estimator e = vins_like();
+  std::unique_ptr<crvios::sdk::Policy> policy(make_deadline());
+  const Run run = play(e, *policy, 300, stress, CRVIOS_FRAME_CONTEXT_SIZE_V1);
+  CHECK(run.outcome == std::string(300, 'P'));
+  CHECK(run.reasons[150] == "the host sends no real-time fields: no deadline");
+}
+
+TEST_CASE("deadline: a newer frame waiting makes the frame in hand stale; a late pose drops one frame") {
+  test::Estimator e = vins_like();
+  std::unique_ptr<crvios::sdk::Policy> policy(make_deadline());
+  test::LogicPolicy link(*policy, "deadline");
+  test::Target target(e);
+  crvios::plugin_host::PolicyChain chain(target, {&link});
+  chain.start(e.cpu, 20);
+  const auto frame = [&](int k, uint32_t waiting, int64_t latency) {
+    ChainFrame f{1000000000LL + k * kPeriodNs, static_cast<uint64_t>(k), CRVIOS_TRACKING_OK, 4000000};
+    f.frames_waiting = waiting;
+    f.queue_capacity = 3;
+    f.last_pose_latency_ns = latency;
+    f.frame_period_ns = kPeriodNs;
+    f.last_frame_busy_ns = 5600000;
+    return f;
+  };
+  ChainDecision d = chain.decide(frame(0, 0, -1));
+  CHECK_FALSE(d.drop);
+  chain.finish(d, FrameFate::Processed);
+  d = chain.decide(frame(1, 2, 5600000));
+  CHECK(d.drop);
+  CHECK(d.reason.find("stale: 2 newer frame(s) waiting") != std::string::npos);
+  chain.finish(d, FrameFate::Dropped);
+  d = chain.decide(frame(2, 0, 5600000));
+  CHECK_FALSE(d.drop);
+  chain.finish(d, FrameFate::Processed);
+  // 130 ms > the 100 ms deadline (two periods): one frame goes, not the next.
+  d = chain.decide(frame(3, 0, 130000000));
+  CHECK(d.drop);
+  CHECK(d.reason.find("last pose late") != std::string::npos);
+  chain.finish(d, FrameFate::Dropped);
+  d = chain.decide(frame(4, 0, 130000000));
+  CHECK_FALSE(d.drop);
+}
+
+TEST_CASE("deadline: no drop while the estimator initializes, and none offline") {
+  test::Estimator e = vins_like();
+  std::unique_ptr<crvios::sdk::Policy> policy(make_deadline());
+  test::LogicPolicy link(*policy, "deadline");
+  test::Target target(e);
+  crvios::plugin_host::PolicyChain chain(target, {&link});
+  chain.start(e.cpu, 20);
+  ChainFrame f{1000000000LL, 0, CRVIOS_TRACKING_INITIALIZING, 4000000};
+  f.frames_waiting = 3;
+  f.queue_capacity = 3;
+  f.frame_period_ns = kPeriodNs;
+  ChainDecision d = chain.decide(f);
+  CHECK_FALSE(d.drop);
+  CHECK_FALSE(d.drop_refused);  // the policy itself did not ask
+  chain.finish(d, FrameFate::Processed);
+  f.estimator_status = CRVIOS_TRACKING_OK;
+  f.queue_capacity = 0;  // offline
+  f.t_ns += kPeriodNs;
+  d = chain.decide(f);
+  CHECK_FALSE(d.drop);
+  CHECK(d.answers[0].decision.reason == "offline: no deadline");
+}

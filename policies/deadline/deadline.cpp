@@ -18,13 +18,16 @@ namespace {
 struct Rung {
   double features_fraction;
   double solve_factor;
+  double iterations_fraction;
 };
-constexpr Rung kRungs[] = {{1.0, 1}, {0.75, 1}, {0.55, 1}, {0.55, 2}, {0.4, 2}, {0.0, 2}};  // 0: min_fraction
+constexpr Rung kRungs[] = {{1.0, 1, 1.0},  {0.75, 1, 1.0}, {0.55, 1, 0.75},
+                           {0.55, 2, 0.5}, {0.4, 2, 0.5},  {0.0, 2, 0.25}};  // 0: min_fraction
 
 constexpr double kMeanRate = 0.2;      ///< weight of a new frame in the learned mean
 constexpr double kHighDecay = 0.95;    ///< per processed frame, of the learned maximum
 constexpr double kFixedShare = 0.35;   ///< prior: the part of a frame's cost that Phi does not scale
 constexpr double kSolveShare = 0.4;    ///< prior: the part of the mean cost that the solve interval divides
+constexpr double kIterationShare = 0.3;  ///< prior: the part of a frame's cost that the iterations scale
 
 }  // namespace
 
@@ -43,7 +46,7 @@ Deadline::Deadline(const crvios_policy_config& config) : sdk::Policy(config) {
   latency_fraction_ = declare_param({"latency_fraction", "planned frame time as a fraction of the deadline", "", 0.1,
                                      1, 0.8, false, false});
   hold_s_ = declare_param({"hold_s", "how long a better setting must fit before the policy climbs to it", "s", 0, 60,
-                           2, false, false});
+                           1, false, false});
   climb_margin_ = declare_param({"climb_margin", "factor on the costs when testing a climb", "", 1, 4, 1.3, false,
                                  false});
   min_fraction_ = declare_param({"min_fraction", "lowest Phi as a fraction of its value at the first frame", "",
@@ -54,10 +57,12 @@ int32_t Deadline::on_start(const crvios_policy_context& context, crvios_decision
   params_ = EstimatorParams(context);
   features_index_ = params_.find_online(CRVIOS_PARAM_FRONTEND_MAX_FEATURES);
   solve_index_ = params_.find_online(CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL);
+  iterations_index_ = params_.find_online(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS);
   if (context.frame_rate_hz > 0) frame_rate_hz_ = context.frame_rate_hz;
   std::string levers = "levers: frame drops";
   if (features_index_ >= 0) levers += ", " CRVIOS_PARAM_FRONTEND_MAX_FEATURES;
   if (solve_index_ >= 0) levers += ", " CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL;
+  if (iterations_index_ >= 0) levers += ", " CRVIOS_PARAM_BACKEND_MAX_ITERATIONS;
   sdk::set_reason(initial, levers);
   return CRVIOS_OK;
 }
@@ -71,18 +76,24 @@ void Deadline::build_ladder(const crvios_frame_context& frame) {
   built_ = true;
   const double features0 = features_index_ >= 0 ? frame.estimator_values[features_index_] : 0;
   const double solve0 = solve_index_ >= 0 ? frame.estimator_values[solve_index_] : 0;
+  const double iterations0 = iterations_index_ >= 0 ? frame.estimator_values[iterations_index_] : 0;
   const double floor_fraction = param(min_fraction_);
   for (const Rung& r : kRungs) {
     Setting s;
     const double fraction = std::max(r.features_fraction, floor_fraction);
     if (features_index_ >= 0) s.features = params_.fit(static_cast<size_t>(features_index_), fraction * features0);
     if (solve_index_ >= 0) s.solve_interval = params_.fit(static_cast<size_t>(solve_index_), r.solve_factor * solve0);
+    if (iterations_index_ >= 0)
+      s.iterations = params_.fit(static_cast<size_t>(iterations_index_), r.iterations_fraction * iterations0);
     const double used_fraction = features0 > 0 ? s.features / features0 : 1.0;
     const double solve_ratio = solve0 > 0 && s.solve_interval > 0 ? solve0 / s.solve_interval : 1.0;
-    s.prior_high_weight = kFixedShare + (1 - kFixedShare) * used_fraction;
+    const double iterations_ratio = iterations0 > 0 ? s.iterations / iterations0 : 1.0;
+    s.prior_high_weight = (kFixedShare + (1 - kFixedShare) * used_fraction) *
+                          (1 - kIterationShare + kIterationShare * iterations_ratio);
     s.prior_weight = s.prior_high_weight * (1 - kSolveShare + kSolveShare * solve_ratio);
     const bool same = !ladder_.empty() && ladder_.back().features == s.features &&
-                      ladder_.back().solve_interval == s.solve_interval;
+                      ladder_.back().solve_interval == s.solve_interval &&
+                      ladder_.back().iterations == s.iterations;
     if (!same) ladder_.push_back(s);
   }
 }
@@ -180,6 +191,8 @@ void Deadline::request(const crvios_frame_context& frame, crvios_decision& out) 
     sdk::add_change(out, CRVIOS_PARAM_FRONTEND_MAX_FEATURES, s.features);
   if (solve_index_ >= 0 && frame.estimator_values[solve_index_] != s.solve_interval)
     sdk::add_change(out, CRVIOS_PARAM_BACKEND_SOLVE_INTERVAL, s.solve_interval);
+  if (iterations_index_ >= 0 && frame.estimator_values[iterations_index_] != s.iterations)
+    sdk::add_change(out, CRVIOS_PARAM_BACKEND_MAX_ITERATIONS, s.iterations);
 }
 
 int32_t Deadline::on_decide(const crvios_frame_context& frame, crvios_decision& out) {

@@ -19,8 +19,8 @@
 // processed frame (player-clock time per CPU ns: the board's slowness times
 // 1 / the share of the core left to the estimator) against the least lambda
 // seen (the unloaded board) gives the share, hence the others' load o. A
-// ladder of settings (Phi and the solve interval, the estimator's online
-// levers, from its values at the first frame down to min_fraction) has a
+// ladder of settings (Phi, the solve interval and Lambda, the estimator's
+// online levers, from its values at the first frame down) has a
 // cost per processed frame learned online (mean and a decaying maximum of
 // CPU ns at each setting; an unvisited setting is scaled from the nearest
 // visited one). The plan is the best setting whose decaying-maximum cost,
@@ -58,6 +58,7 @@ class Deadline : public sdk::Policy {
   struct Setting {
     double features = 0;        ///< Phi; unused without the lever
     double solve_interval = 0;  ///< unused without the lever
+    double iterations = 0;      ///< Lambda; unused without the lever
     double prior_weight = 1;       ///< mean cost relative to rung 0 before anything is learned
     double prior_high_weight = 1;  ///< the same for the cost of the dearest frame (a solved one)
     double mean_ns = -1;        ///< learned mean CPU per processed frame, -1 unvisited
@@ -95,7 +96,7 @@ class Deadline : public sdk::Policy {
   size_t deadline_ms_, chi_t_, chi_margin_, max_gap_s_, utilization_, latency_fraction_, hold_s_, climb_margin_,
       min_fraction_;
   EstimatorParams params_;
-  long features_index_ = -1, solve_index_ = -1;
+  long features_index_ = -1, solve_index_ = -1, iterations_index_ = -1;
   double frame_rate_hz_ = 20;
   std::vector<Setting> ladder_;
   bool built_ = false;

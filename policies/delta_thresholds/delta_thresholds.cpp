@@ -108,7 +108,10 @@ int32_t DeltaThresholds::on_decide(const crvios_frame_context& frame, crvios_dec
     size_t threshold, gain;
   } updates[] = {{&lambda_, delta_1_, gain_lambda_}, {&phi_, delta_2_, gain_phi_}};
   for (const auto& u : updates) {
-    if (u.a->index < 0 || !u.a->have_initial) continue;
+    // A zero gain leaves the parameter alone (the vins profiles adapt Phi
+    // only, as the paper does for VINS-Mono), rather than stepping it by the
+    // integer minimum of 1.
+    if (u.a->index < 0 || !u.a->have_initial || param(u.gain) <= 0) continue;
     const double current = frame.estimator_values[u.a->index];
     sdk::add_diagnostic(out, u.a->symbol, current);
     sdk::add_diagnostic(out, u.a->symbol + "_initial", u.a->initial);

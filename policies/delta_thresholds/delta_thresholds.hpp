@@ -9,7 +9,8 @@
 // An update moves the value by gain * |Delta| / 100 * its initial value
 // (at least one step of 1 for an integer parameter): down while Delta > 0,
 // back up toward the initial value while Delta < 0, never above the initial
-// value and never below max(declared min, min_fraction * initial). The
+// value and never below max(declared min, min_fraction * initial); a gain
+// of 0 leaves that parameter alone (neither moved nor requested). The
 // initial values are those the estimator has at the first decide, i.e.
 // after region_init's start-time changes. Only parameters the estimator
 // declares ONLINE are touched. No frame is dropped while the estimator is

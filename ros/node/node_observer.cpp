@@ -117,6 +117,11 @@ void NodeObserver::on_frame(const run::FrameRecord& r) {
     status.values.push_back(key_value("param." + logged_params_[i], number(r.param_values[i])));
   if (!r.changes.empty()) status.values.push_back(key_value("changes", r.changes));
   if (r.has_resource) status.values.push_back(key_value("chi", number(r.resource.core_usage_percent)));
+  // The real-time figures: frames waiting when this one arrived, and the
+  // latency from its arrival to its pose (absent for a frame with no pose).
+  if (r.queue_depth >= 0) status.values.push_back(key_value("queue_depth", std::to_string(r.queue_depth)));
+  if (r.pose_latency_ns >= 0)
+    status.values.push_back(key_value("pose_latency_ms", number(static_cast<double>(r.pose_latency_ns) * 1e-6)));
   std::stringstream diagnostics(r.diagnostics);
   std::string item;
   while (std::getline(diagnostics, item, ';')) {

@@ -89,6 +89,13 @@ json run_bench(const profile::Profile& base, const BenchOptions& o) {
   report["stages"] = stages;
 
   // 2. Real-time runs.
+  const auto latency_of = [](const json& summary) {
+    json latency = json::object();
+    if (!summary.contains("pose_latency")) return latency;
+    for (const char* key : {"p50_ms", "p95_ms", "p99_ms", "max_ms"})
+      if (summary["pose_latency"].contains(key)) latency[key] = summary["pose_latency"][key];
+    return latency;
+  };
   profile::Profile realtime = profile;
   if (realtime.player.mode != profile::PlayerMode::Realtime) {
     realtime.player.mode = profile::PlayerMode::Realtime;
@@ -104,7 +111,8 @@ json run_bench(const profile::Profile& base, const BenchOptions& o) {
                        {"sequence_seconds", {{"value", s["sequence_seconds"]}}},
                        {"cpu_usage_percent", {{"value", s["cpu_usage_percent"]}}},
                        {"frames_total", {{"value", s["frames_total"]}}},
-                       {"frames_lost_lag", {{"value", s["frames_lost_lag"]}}}});
+                       {"frames_lost_lag", {{"value", s["frames_lost_lag"]}}},
+                       {"pose_latency_ms", latency_of(s)}});
   }
   if (o.realtime_runs > 0)
     report["realtime"] = {{"rate", realtime.player.rate},

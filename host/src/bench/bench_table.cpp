@@ -76,6 +76,10 @@ std::string bench_table(const json& report) {
       << fixed(number(m, "sequence_seconds", "value"), 2) << " s of sequence = "
       << fixed(number(m, "cpu_usage_percent", "value"), 1) << " %, frames lost to lag "
       << number(m, "frames_lost_lag", "value") << " of " << number(m, "frames_total", "value") << "\n";
+    if (m.contains("pose_latency_ms") && m.at("pose_latency_ms").contains("p99_ms"))
+      t << "  pose latency (arrival to pose): p50 " << fixed(number(m, "pose_latency_ms", "p50_ms"), 1) << " ms, p99 "
+        << fixed(number(m, "pose_latency_ms", "p99_ms"), 1) << " ms, max "
+        << fixed(number(m, "pose_latency_ms", "max_ms"), 1) << " ms\n";
   }
   t << "bench folder: " << report.at("folder").get<std::string>() << "\n";
   return t.str();

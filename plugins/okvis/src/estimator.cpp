@@ -289,6 +289,11 @@ void Estimator::add_imu(const common::ImuMeasurement& m) {
   if (!impl_->initialized) impl_->static_init.add(m);
 }
 
+void Estimator::set_max_features(int n) {
+  impl_->options.detector.max_features = n;
+  impl_->detector.set_max_features(n);
+}
+
 bool Estimator::initialized() const { return impl_->initialized; }
 
 common::NavState Estimator::newest_state() const { return impl_->window.newest().nav_state(); }

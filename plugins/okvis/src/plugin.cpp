@@ -42,10 +42,11 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
  public:
   explicit OkvisPlugin(const crvios_estimator_config& config)
       : EstimatorPlugin(config, {"okvis", Cameras::Stereo, {}}) {
-    // The paper fixes OKVIS's parameters before the run: only frame
-    // dropping is online for it.
+    // The paper fixes OKVIS's parameters before the run (its delta_thresholds
+    // leaves them alone: the CRVIOS profiles do not name them); Phi is online
+    // for the deadline policy, which lowers it under load.
     p_max_features_ = declare_canonical(CRVIOS_PARAM_FRONTEND_MAX_FEATURES,
-                                        {20, 1000, 200, false, "most keypoints per image (Phi)"});
+                                        {20, 1000, 200, true, "most keypoints per image (Phi)"});
     p_keyframes_ = declare_canonical(CRVIOS_PARAM_BACKEND_KEYFRAME_WINDOW, {1, 20, 5, false});
     p_imu_frames_ = declare_canonical(CRVIOS_PARAM_BACKEND_IMU_WINDOW, {2, 10, 3, false});
     p_max_iterations_ = declare_canonical(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS,
@@ -112,6 +113,10 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
       return fail(e.what(), CRVIOS_ERR_BAD_CONFIG);
     }
     return CRVIOS_OK;
+  }
+
+  void on_param_changed(size_t index) override {
+    if (estimator_ && index == p_max_features_) estimator_->set_max_features(static_cast<int>(param(index)));
   }
 
   int32_t on_imu(const crvios_imu_sample& s) override {

@@ -56,8 +56,10 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
                                   {0.25, 1.0, 1.0, false},
                                   {5, 80, 15, false}});
     p_window_ = declare_canonical(CRVIOS_PARAM_BACKEND_WINDOW_SIZE, {4, 30, 10, false, "keyframes in the window (W)"});
+    // Online for the deadline policy, which lowers it under load; the vins
+    // CRVIOS profiles leave it alone (delta_thresholds' gain_iterations 0).
     p_max_iterations_ = declare_canonical(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS,
-                                          {1, 50, 8, false, "solver iterations per frame (Lambda)"});
+                                          {1, 50, 8, true, "solver iterations per solve (Lambda)"});
     p_min_distance_ = declare_param({"vins.min_feature_distance_px", "least distance between features", "px", 5, 80, 30,
                                      true, false});
     p_sigma_ = declare_param({"vins.feature_noise_px", "reprojection noise std", "px", 0.3, 10.0, 1.5, false, false});
@@ -145,6 +147,10 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     if (!window_) return;  // before start: read in on_start
     if (index == p_solve_every_) {
       solve_every_ = static_cast<int>(param(index));
+      return;
+    }
+    if (index == p_max_iterations_) {
+      window_->set_max_iterations(static_cast<int>(param(index)));
       return;
     }
     apply_frontend_change(frontend_, index, param(index), *tracker_);

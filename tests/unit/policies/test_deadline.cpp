@@ -108,7 +108,7 @@ TEST_CASE("deadline: onset, hold and release under a scripted load") {
   std::string loaded;
   for (int k = 102; k < 200; ++k) loaded += (k % 2 == 0 ? 'P' : 'D');
   CHECK(run.outcome.substr(102, 98) == loaded);
-  for (int k = 102; k < 241; k += 2) CHECK(run.features[static_cast<size_t>(k)] == 113);
+  for (int k = 102; k < 221; k += 2) CHECK(run.features[static_cast<size_t>(k)] == 113);
   // chi's 1 s means (88 % + the estimator's share of the board) under chi_T
   // = 95 from the first full second of the load on.
   for (int second = 1; second < 5; ++second) {
@@ -117,14 +117,14 @@ TEST_CASE("deadline: onset, hold and release under a scripted load") {
     CHECK(88.0 + 100.0 * busy / 1e9 < 95.0);
   }
   // The load ends at frame 200: frame 201 sees it; the policy climbs back
-  // only after hold_s (2 s) of the better plan fitting with margin, at frame
-  // 241, straight to rung 0 and every frame.
+  // only after hold_s (1 s) of the better plan fitting with margin, at frame
+  // 221, straight to rung 0 and every frame.
   std::string released;
-  for (int k = 200; k < 241; ++k) released += (k % 2 == 0 ? 'P' : 'D');
-  CHECK(run.outcome.substr(200, 41) == released);
-  CHECK(run.outcome.substr(241) == std::string(59, 'P'));
-  CHECK(run.features[241] == 150);
-  CHECK(run.features[240] == 113);
+  for (int k = 200; k < 221; ++k) released += (k % 2 == 0 ? 'P' : 'D');
+  CHECK(run.outcome.substr(200, 21) == released);
+  CHECK(run.outcome.substr(221) == std::string(79, 'P'));
+  CHECK(run.features[221] == 150);
+  CHECK(run.features[220] == 113);
 }
 
 TEST_CASE("deadline: without load it changes nothing") {

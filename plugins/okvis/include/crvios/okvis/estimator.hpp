@@ -93,6 +93,9 @@ class Estimator {
   /// One stereo frame (CV_8UC1 images, cam0 and cam1 at t_ns).
   FrameReport process_frame(int64_t t_ns, const cv::Mat& cam0, const cv::Mat& cam1);
 
+  /// Most keypoints per image from the next frame on (the deadline policy's lever).
+  void set_max_features(int n);
+
   bool initialized() const;
   /// The newest frame's state (meaningful once initialized()).
   common::NavState newest_state() const;

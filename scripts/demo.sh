@@ -3,7 +3,10 @@
 # EuRoC-format sequence (30 s of the "medium" preset), runs the msckf
 # estimator on it with the baseline profile (profiles/msckf.json) and with the
 # CRVIOS adaptive profile (profiles/msckf-crvios.json, real-time player), and
-# prints accuracy and CPU usage of both. The sequence is rendered once and
+# prints accuracy and CPU usage of both; then runs the baseline and the
+# deadline policy under periodic stress (profiles/msckf-baseline-stress.json,
+# profiles/msckf-realtime-stress.json), prints frames lost and pose latency
+# beside accuracy and CPU, and draws each run's pictures with crvios plot. The sequence is rendered once and
 # reused by later runs until the simulator's sources change.
 #
 #   scripts/demo.sh [OUT_DIR]          default: runs/demo
@@ -52,4 +55,21 @@ print("""
   CPU %         process CPU seconds / sequence seconds x 100 (100 = one core busy)
   dropped       frames the policies chose to skip;  lost: frames that arrived while the estimator was busy""")
 PY
+# A pose on time under load: the baseline and the deadline policy on the same
+# sequence, in the real-time player on the virtual clock of an emulated i3
+# whose core others take 88 % of from 15 s to 23 s.
+for profile in msckf-baseline-stress msckf-realtime-stress; do
+  echo "== crvios run profiles/$profile.json"
+  "$crvios" run "$root/profiles/$profile.json" --dataset "$data" --out "$out/$profile"
+  "$crvios" plot "$out/$profile" --out "$out/$profile/plots" > /dev/null
+done
+echo "== under periodic stress (88 % of the estimator's core for 8 s from 15 s)"
+/usr/bin/python3 "$root/scripts/realtime_report.py" "$out/msckf-baseline-stress" "$out/msckf-realtime-stress"
+cat <<'TXT'
+  lost         frames that arrived while 3 waited for the estimator (never processed)
+  p50/p99/max  pose latency: from a frame's arrival to its pose, on the emulated board
+  recovery s   from the stress onset until the 1 s mean of chi is back under chi_T = 95 %
+               ("never": not within the window)
+TXT
 echo "outputs in $out/<profile>/ (trajectory.tum, frames.csv, summary.json)"
+echo "pictures in $out/<profile>/plots/ (trajectory.png, errors.png, adaptation.png: features, chi, drops, latency)"

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Plots how CRVIOS adapted a run (the paper's Fig. 4-5): Phi, Lambda, core
-usage chi against chi_T, and dropped / lost frames over time, with the
+usage chi against chi_T, dropped / lost frames and, for a real-time run,
+pose latency over time, with the
 stress windows shaded red. Reads the run folder's frames.csv (columns:
 profiles/README.md); works for baseline runs too (no policy diagnostics).
 
@@ -53,7 +54,7 @@ def read_run(run_dir):
         sys.exit(f"plot_adaptation: {path}: no frames")
     t0 = int(rows[0]["t_ns"])
     run = {"t": [], "outcome": [], "chi": [], "chi_T": [], "phi": [], "lambda": [], "stress": [],
-           "process": [], "has_phi": PHI in rows[0], "has_lambda": LAMBDA in rows[0]}
+           "process": [], "latency_ms": [], "has_phi": PHI in rows[0], "has_lambda": LAMBDA in rows[0]}
     for r in rows:
         run["t"].append((int(r["t_ns"]) - t0) * 1e-9)
         run["outcome"].append(r["outcome"])
@@ -63,7 +64,9 @@ def read_run(run_dir):
         run["phi"].append(number(r.get(PHI)))
         run["lambda"].append(number(r.get(LAMBDA)))
         d = diagnostics(r.get("diagnostics"))
-        run["chi_T"].append(d.get("delta_thresholds.chi_T"))
+        run["chi_T"].append(d.get("delta_thresholds.chi_T", d.get("deadline.chi_T")))
+        latency = number(r.get("latency_ns"))
+        run["latency_ms"].append(latency * 1e-6 if latency is not None else None)
     return run
 
 
@@ -87,8 +90,11 @@ def plot_adaptation(run_dir, out, baseline_dir=None, title=None):
     run = read_run(run_dir)
     base = read_run(baseline_dir) if baseline_dir else None
 
-    fig, axes = plt.subplots(4, 1, figsize=(10, 9), sharex=True,
-                             gridspec_kw={"height_ratios": [2, 1.3, 2, 1]})
+    # Real-time runs also get the pose latency.
+    timed = any(v is not None for v in run["latency_ms"])
+    panels = 5 if timed else 4
+    fig, axes = plt.subplots(panels, 1, figsize=(10, 11 if timed else 9), sharex=True,
+                             gridspec_kw={"height_ratios": [2, 1.3, 2, 1, 1.5][:panels]})
     windows = stress_windows(run)
     for ax in axes:
         for a, b in windows:
@@ -109,7 +115,16 @@ def plot_adaptation(run_dir, out, baseline_dir=None, title=None):
 
     ax = axes[2]
     ax.step(run["t"], [c if c is not None else float("nan") for c in run["chi"]], where="post",
-            color="black", label="χ (core usage)")
+            color="black", lw=0.6, label="χ (core usage, latest sample)")
+    # The mean over the second before each frame: what a 1 s sample reads.
+    mean, window = [], []
+    for t, c in zip(run["t"], run["chi"]):
+        if c is not None:
+            window.append((t, c))
+        while window and window[0][0] <= t - 1.0:
+            window.pop(0)
+        mean.append(sum(v for _, v in window) / len(window) if window else float("nan"))
+    ax.plot(run["t"], mean, color="tab:red", lw=1.2, label="χ, 1 s mean")
     if any(c is not None for c in run["chi_T"]):
         ax.step(run["t"], [c if c is not None else float("nan") for c in run["chi_T"]], where="post",
                 color="tab:orange", ls="--", label="χ_T")
@@ -141,8 +156,20 @@ def plot_adaptation(run_dir, out, baseline_dir=None, title=None):
                 base_lost[int(t)] += 1
         ax.step(range(len(base_lost)), base_lost, where="post", color="gray", label="lost to lag (baseline)")
     ax.set_ylabel("frames / s")
-    ax.set_xlabel("time since the first frame (s)")
     ax.legend(loc="upper right", fontsize=8)
+
+    if timed:
+        ax = axes[4]
+        points = [(t, v) for t, v in zip(run["t"], run["latency_ms"]) if v is not None]
+        ax.plot([t for t, _ in points], [v for _, v in points], ".", ms=2, color="tab:blue", label="pose latency")
+        if base is not None:
+            bp = [(t, v) for t, v in zip(base["t"], base["latency_ms"]) if v is not None]
+            ax.plot([t for t, _ in bp], [v for _, v in bp], ".", ms=2, color="gray", alpha=0.5,
+                    label="pose latency (baseline)")
+        ax.set_yscale("log")
+        ax.set_ylabel("ms")
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time since the first frame (s)")
 
     n = len(run["outcome"])
     n_drop = run["outcome"].count("dropped")

@@ -6,14 +6,15 @@ stress onset, accuracy and CPU.
   scripts/realtime_report.py RUN_DIR... [--chi-t 95] [--json] [--markdown]
 
 Each RUN_DIR is a `crvios run` folder (summary.json, frames.csv). Recovery
-is read from the chi column of frames.csv: every change of value is a new
-resource sample, which covers the time since the previous one; the 1 s mean
-at a sample is the time-weighted mean of the samples covering the second
-before it. For each onset of a stress window (stress_active 0 -> 1) the
-recovery is the time from the onset to the first sample after it whose 1 s
-mean is under chi_T, once chi has first gone over chi_T in that window (a
-window chi never crosses recovers in 0 s). The report gives the largest
-recovery over the onsets of a run.
+is read from the chi column of frames.csv and the run's sample period
+(profile.json): a sample of 1 s or more is itself a 1 s mean; with shorter
+samples the 1 s mean at a frame is the mean of the latest samples at the
+frames of the second before it. For each onset of a stress window (stress_active 0 -> 1) the
+recovery is the time from the onset to the first frame after it at which
+the 1 s mean is under chi_T, once it has first gone over chi_T in that
+window (a window it never crosses recovers in 0 s). The report gives the
+largest recovery over the onsets of a run, and the highest 1 s mean inside
+the stress windows.
 """
 import argparse
 import csv
@@ -32,36 +33,32 @@ def read_frames(run_dir):
         sys.exit(f"realtime_report: {path}: {e.strerror}")
 
 
-def samples_of(rows):
-    """(t_s, chi) of each resource sample seen in frames.csv, in time order."""
+def chi_means(rows, period_s):
+    """(t_s, 1 s mean of chi) at each frame that has a resource sample.
+
+    With samples of 1 s or longer the latest sample is itself the mean over
+    its period. With shorter ones the mean is that of the latest samples
+    seen at the frames of the second before (frames come at a steady rate,
+    so this weighs each sample by the time it was the latest)."""
     out = []
+    window = []
     for r in rows:
-        chi = r.get("chi", "")
-        if chi == "":
+        if r.get("chi", "") == "":
             continue
-        value = float(chi)
-        if not out or out[-1][1] != value:
-            out.append((int(r["t_ns"]) * 1e-9, value))
+        t = int(r["t_ns"]) * 1e-9
+        chi = float(r["chi"])
+        if period_s >= 1.0:
+            out.append((t, chi))
+            continue
+        window.append((t, chi))
+        while window and window[0][0] <= t - 1.0:
+            window.pop(0)
+        out.append((t, sum(c for _, c in window) / len(window)))
     return out
 
 
-def mean_over_second(samples, k):
-    """Time-weighted mean of the samples covering the second before sample k."""
-    t_end = samples[k][0]
-    t_start = t_end - 1.0
-    total = weight = 0.0
-    j = k
-    while j > 0 and samples[j][0] > t_start:
-        lo = max(samples[j - 1][0], t_start)
-        w = samples[j][0] - lo
-        total += w * samples[j][1]
-        weight += w
-        j -= 1
-    return total / weight if weight > 0 else samples[k][1]
-
-
-def recoveries(rows, chi_t):
-    samples = samples_of(rows)
+def recoveries(rows, chi_t, period_s):
+    means = chi_means(rows, period_s)
     onsets = []
     prev = "0"
     for r in rows:
@@ -70,13 +67,18 @@ def recoveries(rows, chi_t):
             onsets.append(int(r["t_ns"]) * 1e-9)
         prev = s
     out = []
+    peak = None
+    stress_times = [int(r["t_ns"]) * 1e-9 for r in rows if r.get("stress_active") == "1"]
+    if stress_times:
+        inside = set(round(t, 6) for t in stress_times)
+        vals = [m for t, m in means if round(t, 6) in inside]
+        peak = max(vals) if vals else None
     for onset in onsets:
         crossed = False
         recovery = None
-        for k, (t, chi) in enumerate(samples):
+        for t, m in means:
             if t <= onset:
                 continue
-            m = mean_over_second(samples, k)
             if m >= chi_t:
                 crossed = True
             elif crossed:
@@ -86,14 +88,20 @@ def recoveries(rows, chi_t):
                 recovery = 0.0
                 break
         out.append(recovery if recovery is not None else (0.0 if not crossed else float("inf")))
-    return onsets, out
+    return onsets, out, peak
 
 
 def report(run_dir, chi_t):
     with open(os.path.join(run_dir, "summary.json")) as f:
         s = json.load(f)
     rows = read_frames(run_dir)
-    onsets, rec = recoveries(rows, chi_t)
+    period = 1.0
+    try:
+        with open(os.path.join(run_dir, "profile.json")) as f:
+            period = float(json.load(f).get("resources", {}).get("sample_period_s", 1.0))
+    except (OSError, ValueError):
+        pass
+    onsets, rec, peak = recoveries(rows, chi_t, period)
     lat = s.get("pose_latency", {})
     return {
         "run": run_dir,
@@ -108,13 +116,15 @@ def report(run_dir, chi_t):
         "max_gap_s": lat.get("max_pose_gap_s"),
         "onsets": len(onsets),
         "worst_recovery_s": max(rec) if rec else None,
+        "peak_chi_1s": peak,
         "diverged": s.get("diverged"),
     }
 
 
 COLUMNS = [("ATE (m)", "ate_m", 4), ("CPU %", "cpu_percent", 1), ("processed", "processed", 0),
            ("dropped", "dropped", 0), ("lost", "lost_lag", 0), ("p50 ms", "p50_ms", 1), ("p99 ms", "p99_ms", 1),
-           ("max ms", "max_ms", 1), ("max gap s", "max_gap_s", 2), ("recovery s", "worst_recovery_s", 2)]
+           ("max ms", "max_ms", 1), ("max gap s", "max_gap_s", 2), ("recovery s", "worst_recovery_s", 2),
+           ("chi 1s max", "peak_chi_1s", 1)]
 
 
 def fmt(v, digits):

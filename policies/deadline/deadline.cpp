@@ -11,10 +11,12 @@ namespace crvios::policies {
 namespace {
 
 /// The ladder's rungs: Phi as a fraction of its value at the first frame,
-/// and the factor on the solve interval. Measured on the realistic renders
-/// (policies/deadline/README.md), a longer solve interval costs less
-/// accuracy than fewer features, and fewer features less than a longer
-/// stride, so the interval doubles before Phi goes below 40 %.
+/// the factor on the solve interval, and Lambda as a fraction; cheapest
+/// last. The order is a choice, not a measurement: Phi first (the cost that
+/// scales most), the solve interval and Lambda on the lower rungs. Kept
+/// against a variant with Lambda >= 1/2 and the interval doubled only on
+/// the last two rungs, which reset vins twice on V1_02 seed 1 under the
+/// periodic stress (this ladder: no reset on that run).
 struct Rung {
   double features_fraction;
   double solve_factor;
@@ -210,6 +212,7 @@ int32_t Deadline::on_decide(const crvios_frame_context& frame, crvios_decision& 
   learn(frame);
   replan(frame.t_ns, period_ns, deadline_ns);
 
+  sdk::add_diagnostic(out, "chi_T", param(chi_t_));
   sdk::add_diagnostic(out, "share", share_);
   sdk::add_diagnostic(out, "others", others_percent());
   sdk::add_diagnostic(out, "rung", static_cast<double>(current_.rung));

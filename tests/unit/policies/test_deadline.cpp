@@ -168,23 +168,23 @@ TEST_CASE("deadline: a newer frame waiting makes the frame in hand stale; a late
     f.last_frame_busy_ns = 5600000;
     return f;
   };
-  ChainDecision d = chain.decide(frame(0, 0, -1));
-  CHECK_FALSE(d.drop);
-  chain.finish(d, FrameFate::Processed);
-  d = chain.decide(frame(1, 2, 5600000));
-  CHECK(d.drop);
-  CHECK(d.reason.find("stale: 2 newer frame(s) waiting") != std::string::npos);
-  chain.finish(d, FrameFate::Dropped);
-  d = chain.decide(frame(2, 0, 5600000));
-  CHECK_FALSE(d.drop);
-  chain.finish(d, FrameFate::Processed);
+  // Frame k with the frames waiting behind it and the last pose's latency;
+  // what the chain made of it, the frame finished as processed unless dropped.
+  const auto step = [&](int k, uint32_t waiting, int64_t latency) {
+    const ChainDecision d = chain.decide(frame(k, waiting, latency));
+    chain.finish(d, d.drop ? FrameFate::Dropped : FrameFate::Processed);
+    return d;
+  };
+  CHECK_FALSE(step(0, 0, -1).drop);
+  const ChainDecision stale = step(1, 2, 5600000);
+  CHECK(stale.drop);
+  CHECK(stale.reason.find("stale: 2 newer frame(s) waiting") != std::string::npos);
+  CHECK_FALSE(step(2, 0, 5600000).drop);
   // 130 ms > the 100 ms deadline (two periods): one frame goes, not the next.
-  d = chain.decide(frame(3, 0, 130000000));
-  CHECK(d.drop);
-  CHECK(d.reason.find("last pose late") != std::string::npos);
-  chain.finish(d, FrameFate::Dropped);
-  d = chain.decide(frame(4, 0, 130000000));
-  CHECK_FALSE(d.drop);
+  const ChainDecision late = step(3, 0, 130000000);
+  CHECK(late.drop);
+  CHECK(late.reason.find("last pose late") != std::string::npos);
+  CHECK_FALSE(step(4, 0, 130000000).drop);
 }
 
 TEST_CASE("deadline: no drop while the estimator initializes, and none offline") {

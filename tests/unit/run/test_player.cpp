@@ -277,6 +277,17 @@ TEST_CASE("real time: a slow estimator loses frames to lag, never IMU samples") 
   CHECK(stats.wall_seconds >= 0.39);
   for (const auto& f : rec.frames)
     if (f.outcome == FrameOutcome::Lost) CHECK(f.reason.find("queue full") == 0);
+  // Wall clock: a pose comes at least the 40 ms the estimator sleeps after
+  // its frame arrived; a lost frame found the queue full, the others did not.
+  for (const auto& f : rec.frames) {
+    if (f.outcome == FrameOutcome::Processed) {
+      CHECK(f.pose_latency_ns >= 40000000);
+      CHECK(f.queue_depth < 2);
+    } else {
+      CHECK(f.queue_depth == 2);
+    }
+  }
+  CHECK(stats.pose_latencies_ns.size() == stats.frames_processed);
 }
 
 TEST_CASE("real time: a fast estimator loses nothing, and the replay keeps the rate") {

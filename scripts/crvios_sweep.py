@@ -3,8 +3,8 @@
 a cluster): scripts/sweep/README.md.
 
   crvios_sweep.py check SWEEP.json                   validate, list the points
-  crvios_sweep.py run SWEEP.json --out DIR [--jobs N] [--nice N] [--slurm [--wait] [--sbatch-arg A]...]
-  crvios_sweep.py collect DIR                         (re)write DIR/results.csv
+  crvios_sweep.py run SWEEP.json --out DIR [--data-root D] [--jobs N] [--nice N] [--slurm [--wait] [--sbatch-arg A]...]
+  crvios_sweep.py collect DIR [--data-root D]         (re)write DIR/results.csv
   crvios_sweep.py status DIR                          finished / missing points
   crvios_sweep.py fit RESULTS.csv ...                 region table from a sweep (--help)
   crvios_sweep.py exec POINT_FOLDER                   one point (what the engines run)
@@ -15,6 +15,11 @@ point-profile.json),
 runs the unfinished ones and writes DIR/results.csv. Running it again
 resumes: finished points (summary.json complete) are not run again.
 Exit 0 when every point finished, 1 when some did not, 2 for bad input.
+
+The data root (--data-root, default $CRVIOS_DATA_ROOT, else the current
+directory) is where "{data_root}/..." paths of the spec point, and what the
+path columns of results.csv (folder, dataset, profile_file, groundtruth) are
+written relative to: a results table names no folder of the machine it ran on.
 """
 import argparse
 import json
@@ -50,12 +55,13 @@ def prepare(sweep, out):
         entries.append(point.write_point(out, p, dataset, sweep.crvios))
         lists["exclusive" if p["exclusive"] else "shared"].append(folder)
     with open(os.path.join(out, "plan", "points.json"), "w") as f:
-        json.dump({"sweep": sweep.file, "name": sweep.name, "points": entries}, f, indent=1)
+        json.dump({"sweep": sweep.file, "name": sweep.name, "data_root": sweep.data_root, "points": entries}, f,
+                  indent=1)
     return out, entries, lists
 
 
 def cmd_check(args):
-    sweep = Sweep(args.sweep)
+    sweep = Sweep(args.sweep, args.data_root)
     pts = sweep.points()
     for p in pts:
         print(("[proc] " if p["exclusive"] else "") + p["name"])
@@ -65,7 +71,7 @@ def cmd_check(args):
 
 
 def cmd_run(args):
-    sweep = Sweep(args.sweep)
+    sweep = Sweep(args.sweep, args.data_root)
     out, entries, lists = prepare(sweep, args.out)
     todo = len(lists["shared"]) + len(lists["exclusive"])
     log(f"{len(entries)} point(s), {len(entries) - todo} finished before, {todo} to run")
@@ -77,14 +83,14 @@ def cmd_run(args):
     return report_results(out)
 
 
-def report_results(out):
-    file, done, total = results.write_results(out)
+def report_results(out, data_root=None):
+    file, done, total = results.write_results(out, data_root=data_root)
     log(f"{file}: {done} of {total} point(s) finished")
     return 0 if done == total else 1
 
 
 def cmd_collect(args):
-    return report_results(os.path.abspath(args.out))
+    return report_results(os.path.abspath(args.out), args.data_root)
 
 
 def cmd_status(args):
@@ -103,12 +109,16 @@ def cmd_exec(args):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True)
+    data_root_help = ("where the spec's {data_root}/... paths point and what results.csv's paths are relative to "
+                      "(default: $CRVIOS_DATA_ROOT, else the current directory)")
     c = sub.add_parser("check")
     c.add_argument("sweep")
+    c.add_argument("--data-root", help=data_root_help)
     c.set_defaults(func=cmd_check)
     r = sub.add_parser("run")
     r.add_argument("sweep")
     r.add_argument("--out", required=True)
+    r.add_argument("--data-root", help=data_root_help)
     r.add_argument("--jobs", type=int, help="points at a time (default: the usable cores; proc points: half)")
     r.add_argument("--nice", type=int, default=0, help="run each point under nice -n N")
     r.add_argument("--slurm", action="store_true", help="submit array jobs with sbatch instead of GNU parallel")
@@ -118,6 +128,9 @@ def main():
     for name, func in (("collect", cmd_collect), ("status", cmd_status)):
         s = sub.add_parser(name)
         s.add_argument("out")
+        if name == "collect":
+            s.add_argument("--data-root", help="what the path columns are relative to (default: the sweep's own, "
+                                               "from DIR/plan/points.json)")
         s.set_defaults(func=func)
     e = sub.add_parser("exec")
     e.add_argument("folder")

@@ -11,6 +11,15 @@ from .point import is_complete
 # on the point: what stays out when two runs of a sweep are compared.
 MACHINE_COLUMNS = ("cpu_seconds", "cpu_usage_percent", "estimator_cpu_seconds", "wall_seconds", "folder", "dataset",
                    "profile_file", "groundtruth")
+# Columns that hold a file or folder: written relative to the sweep's data
+# root, so a results table names no folder of the machine it ran on.
+PATH_COLUMNS = ("folder", "dataset", "profile_file", "groundtruth")
+
+
+def relative_to(value, data_root):
+    if isinstance(value, str) and os.path.isabs(value):
+        return os.path.relpath(value, data_root)
+    return value
 
 
 def flatten(obj, prefix=""):
@@ -35,8 +44,11 @@ def load_plan(out):
         raise SystemExit(f"crvios_sweep: {path}: {e} (run the sweep first)")
 
 
-def rows(out):
+def rows(out, data_root=None):
+    """The table; path columns relative to data_root (default: the one the
+    sweep ran with, from its plan, else the current directory)."""
     plan = load_plan(out)
+    data_root = os.path.abspath(data_root or plan.get("data_root") or os.getcwd())
     coord_cols, table = [], []
     for entry in plan["points"]:
         folder = os.path.join(out, "points", entry["name"])
@@ -49,6 +61,9 @@ def rows(out):
         # summary's profile and estimator are the same values).
         row.update({"point": entry["name"], "folder": folder, "resources_mode": entry["resources_mode"],
                     "exclusive": entry["exclusive"], "point_status": "finished" if finished else "missing"})
+        for k in PATH_COLUMNS:
+            if k in row:
+                row[k] = relative_to(row[k], data_root)
         for k, v in entry["coordinates"].items():
             if k not in coord_cols:
                 coord_cols.append(k)
@@ -63,8 +78,8 @@ def rows(out):
     return head + rest, table
 
 
-def write_results(out, file=None):
-    columns, table = rows(out)
+def write_results(out, file=None, data_root=None):
+    columns, table = rows(out, data_root)
     file = file or os.path.join(out, "results.csv")
     tmp = file + ".tmp"
     with open(tmp, "w", newline="") as f:

@@ -51,6 +51,23 @@ def _resolve(base, path):
     return path if os.path.isabs(path) else os.path.normpath(os.path.join(base, path))
 
 
+DATA_ROOT = "{data_root}"
+
+
+def default_data_root():
+    """The data root when a sweep is given none: $CRVIOS_DATA_ROOT, else the
+    current directory."""
+    return os.path.abspath(os.environ.get("CRVIOS_DATA_ROOT") or os.getcwd())
+
+
+def _resolve_data(base, data_root, path):
+    """A spec path: "{data_root}/..." below the sweep's data root, any other
+    relative path from the spec's folder."""
+    if path == DATA_ROOT or path.startswith(DATA_ROOT + "/"):
+        return os.path.normpath(data_root + path[len(DATA_ROOT):])
+    return _resolve(base, path)
+
+
 def grid_axes(grid, file):
     """[(ids tuple, [values tuple ...])]: a ',' key moves its ids together."""
     axes = []
@@ -78,9 +95,10 @@ def value_text(v):
 
 
 class Sweep:
-    def __init__(self, file):
+    def __init__(self, file, data_root=None):
         self.file = os.path.abspath(file)
         self.base = os.path.dirname(self.file)
+        self.data_root = os.path.abspath(data_root) if data_root else default_data_root()
         doc = load_json(self.file)
         validate(doc, os.path.join(HERE, "sweep.schema.json"), file)
         self.doc = doc
@@ -96,7 +114,8 @@ class Sweep:
         self.sequences = self._sequences(doc)
 
     def cache_dir(self, out):
-        return _resolve(self.base, self.doc["cache_dir"]) if "cache_dir" in self.doc else os.path.join(out, "sequences")
+        return _resolve_data(self.base, self.data_root, self.doc["cache_dir"]) if "cache_dir" in self.doc else \
+            os.path.join(out, "sequences")
 
     def _profiles(self, doc):
         profiles = []
@@ -140,13 +159,13 @@ class Sweep:
         for i, s in enumerate(doc["sequences"]):
             s = dict(s)
             if "path" in s:
-                s["path"] = _resolve(self.base, s["path"])
+                s["path"] = _resolve_data(self.base, self.data_root, s["path"])
             if "sim" in s:
                 sim = dict(s["sim"])
                 if "preset" in sim and "trajectory" in sim:
                     raise SweepError(f"{self.file}: /sequences/{i}/sim: give preset or trajectory, not both")
                 if "trajectory" in sim:
-                    sim["trajectory"] = _resolve(self.base, sim["trajectory"])
+                    sim["trajectory"] = _resolve_data(self.base, self.data_root, sim["trajectory"])
                 s["sim"] = sim
             seqs.append(s)
         names = [s["name"] for s in seqs]

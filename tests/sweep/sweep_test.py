@@ -98,9 +98,10 @@ def kill_session(sid):
 def case_parallel_resume():
     path = write_sweep()
     full = os.path.join(WORK, "full")
-    if sweep("run", path, "--out", full, "--jobs", "2").returncode != 0:
+    if sweep("run", path, "--out", full, "--jobs", "2", "--data-root", WORK).returncode != 0:
         fail("the uninterrupted sweep failed")
     a = check_table(os.path.join(full, "results.csv"))
+    check_relative_paths(os.path.join(full, "results.csv"), "full")
 
     # Interrupted: one point at a time, killed (the whole session, as a lost
     # login would be) once the first point has finished.
@@ -132,6 +133,32 @@ def case_parallel_resume():
     strip = {k: {c: v for c, v in row.items() if c != "folder"} for k, row in b.items()}
     check(strip == {k: {c: v for c, v in row.items() if c != "folder"} for k, row in a.items()},
           "interrupted + resumed gives the uninterrupted results table (deterministic columns)")
+
+
+def check_relative_paths(results_file, out_name):
+    """The path columns name files relative to the sweep's data root."""
+    from sweep.results import PATH_COLUMNS  # noqa: E402
+    with open(results_file, newline="") as f:
+        rows = list(csv.DictReader(f))
+    paths = [r[c] for r in rows for c in PATH_COLUMNS if r.get(c)]
+    check(paths and not any(os.path.isabs(p) for p in paths),
+          f"results.csv names no absolute path ({[p for p in paths if os.path.isabs(p)][:2]})")
+    check(all(r["folder"].startswith(out_name + "/points/") for r in rows),
+          f"folder relative to the data root: {rows[0]['folder']}")
+    check(all(os.path.isdir(os.path.join(WORK, r["dataset"], "mav0")) for r in rows),
+          "dataset resolves from the data root to the ASL folder the point ran on")
+
+
+def check_data_root_paths():
+    """{data_root}/... in a spec's path is below --data-root; other relative
+    paths stay relative to the spec's folder."""
+    from sweep.spec import Sweep  # noqa: E402
+    path = write_sweep("data_root", sequences=[{"name": "a", "path": "{data_root}/real/A-s{seed}"},
+                                               {"name": "b", "path": "real/B-s{seed}"}])
+    s = Sweep(path, "/data/here")
+    got = [q["path"] for q in s.sequences]
+    check(got == ["/data/here/real/A-s{seed}", os.path.join(WORK, "real", "B-s{seed}")],
+          f"spec paths resolved against the data root and the spec's folder; got {got}")
 
 
 def open_text(path):
@@ -199,6 +226,7 @@ def case_bad_input():
     names = [line for line in r.stdout.splitlines() if "__" in line]
     check([n.split("__")[0] for n in names] == ["msckf"] * 4 + ["vins"] * 4, "the default order is profile first")
     check_lambda_scan()
+    check_data_root_paths()
 
 
 def check_lambda_scan():

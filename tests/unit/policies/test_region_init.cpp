@@ -330,3 +330,25 @@ TEST_CASE("region_init: a fitted table gives, on every board of its fit, the set
   // msckf-fitted, msckf-fitted-w, vins-fitted, vins-fitted-full, okvis-fitted, okvis-fitted-ext: three boards each
   CHECK(checked >= 18);
 }
+
+TEST_CASE("region_init: a fitted table names its experiment record, which holds the sweep's results") {
+  // _record and _fit.results are paths from the source tree's root.
+  const std::filesystem::path root = std::filesystem::path(CRVIOS_POLICY_SOURCE_DIR).parent_path();
+  size_t fitted = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(kTables)) {
+    if (entry.path().extension() != ".json") continue;
+    const std::string name = entry.path().stem().string();
+    const nlohmann::json table = table_json(name);
+    if (!table.contains("_fit")) continue;
+    INFO(name);
+    ++fitted;
+    REQUIRE(table.contains("_record"));
+    const std::string record = table["_record"].get<std::string>();
+    CHECK(record.rfind("experiments/", 0) == 0);
+    CHECK(std::filesystem::is_regular_file(root / record / "README.md"));
+    const std::string results = table["_fit"]["results"].get<std::string>();
+    CHECK(results.rfind(record + "/", 0) == 0);
+    CHECK(std::filesystem::is_regular_file(root / results));
+  }
+  CHECK(fitted >= 10);
+}

@@ -99,6 +99,19 @@ def check_line(line, is_markdown):
     return hits
 
 
+def check_wrap(prev, line):
+    """[(what, text)] for a sitting reference that a line break splits
+    ("the fourteenth" / "session's renders")."""
+    tail = " ".join(prev.split()[-3:])
+    head = " ".join(line.split()[:3])
+    if not tail or not head:
+        return []
+    joined = tail + " " + head
+    return [(f"work-sitting reference ({what}, across a line break)", m.group(0))
+            for what, rx in SITTING_WORDS for m in rx.finditer(joined)
+            if m.start() < len(tail) < m.end()]
+
+
 def check_tree(root):
     files, why = tracked_files(root)
     if files is None:
@@ -119,10 +132,12 @@ def check_tree(root):
             continue  # binary
         checked += 1
         md = rel.endswith(".md") and os.path.basename(rel) not in DATE_HEADING_OK
+        prev = ""
         for n, line in enumerate(data.decode("utf-8", errors="replace").splitlines(), 1):
-            for what, text in check_line(line, md):
+            for what, text in check_line(line, md) + check_wrap(prev, line):
                 print(f"{rel}:{n}: {what}: '{text}'")
                 hits += 1
+            prev = line
     if hits:
         print(f"FAIL: tree lint: {hits} hit(s) in {checked} tracked text file(s). Paths: name them relative "
               "to the source tree or to a data root. Sittings: say what is, date history in CHANGELOG.md.")
@@ -144,6 +159,8 @@ def self_test():
     failed = [s for s in bad if not check_line(s, False)] + [s for s in good if check_line(s, False)]
     if not check_line("## Eleventh session: the fit", True) or check_line("## Parameters", True):
         failed.append("headings")
+    if not check_wrap("renders of the fourteenth", "session, seeds 1-3") or check_wrap("the first", "frame"):
+        failed.append("line breaks")
     for s in failed:
         print(f"self-test: wrong verdict for {s!r}")
     print("tree lint self-test: " + ("FAIL" if failed else "pass"))

@@ -177,7 +177,7 @@ TEST_CASE("FAST + KLT keep >= 150 features per frame with long tracks on the rea
 }
 
 // A measurement, not a check: run with
-//   CRVIOS_TRACK_DATASET=/work/data/sim/V1_02 test_sim --no-skip -tc='*benchmark*'
+//   CRVIOS_TRACK_DATASET=DATA/sim/V1_02 test_sim --no-skip -tc='*benchmark*'
 TEST_CASE("benchmark: FAST + KLT on a whole rendered sequence (CRVIOS_TRACK_DATASET)" * doctest::skip()) {
   const char* dir = std::getenv("CRVIOS_TRACK_DATASET");
   if (!dir) {

@@ -5,6 +5,9 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "harness.hpp"
 #include "region_init.hpp"
@@ -36,6 +39,18 @@ nlohmann::json table_json(const std::string& name) {
   std::ifstream f(kTables + "/" + name + ".json");
   REQUIRE(f.good());
   return nlohmann::json::parse(f);
+}
+
+/// The fitted tables of tables/ (those with a _fit key), by name.
+std::vector<std::pair<std::string, nlohmann::json>> fitted_tables() {
+  std::vector<std::pair<std::string, nlohmann::json>> fitted;
+  for (const auto& entry : std::filesystem::directory_iterator(kTables)) {
+    if (entry.path().extension() != ".json") continue;
+    const std::string name = entry.path().stem().string();
+    nlohmann::json table = table_json(name);
+    if (table.contains("_fit")) fitted.emplace_back(name, std::move(table));
+  }
+  return fitted;
 }
 
 struct Started {
@@ -297,11 +312,9 @@ TEST_CASE("region_init: every table file of tables/ parses (fitted ones with the
 
 TEST_CASE("region_init: a fitted table gives, on every board of its fit, the setting the fit chose there") {
   size_t checked = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(kTables)) {
-    if (entry.path().extension() != ".json") continue;
-    const std::string name = entry.path().stem().string();
-    const nlohmann::json table = table_json(name);
-    if (!table.contains("_fit")) continue;
+  for (const auto& fitted : fitted_tables()) {
+    const std::string& name = fitted.first;
+    const nlohmann::json& table = fitted.second;
     // Iterators, not structured bindings: INFO's lambda cannot capture a
     // binding in C++17 (clang refuses it).
     const nlohmann::json& boards = table["_fit"]["boards"];
@@ -334,14 +347,10 @@ TEST_CASE("region_init: a fitted table gives, on every board of its fit, the set
 TEST_CASE("region_init: a fitted table names its experiment record, which holds the sweep's results") {
   // _record and _fit.results are paths from the source tree's root.
   const std::filesystem::path root = std::filesystem::path(CRVIOS_POLICY_SOURCE_DIR).parent_path();
-  size_t fitted = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(kTables)) {
-    if (entry.path().extension() != ".json") continue;
-    const std::string name = entry.path().stem().string();
-    const nlohmann::json table = table_json(name);
-    if (!table.contains("_fit")) continue;
-    INFO(name);
-    ++fitted;
+  const auto fitted = fitted_tables();
+  for (const auto& named_table : fitted) {
+    const nlohmann::json& table = named_table.second;
+    INFO(named_table.first);
     REQUIRE(table.contains("_record"));
     const std::string record = table["_record"].get<std::string>();
     CHECK(record.rfind("experiments/", 0) == 0);
@@ -350,5 +359,5 @@ TEST_CASE("region_init: a fitted table names its experiment record, which holds 
     CHECK(results.rfind(record + "/", 0) == 0);
     CHECK(std::filesystem::is_regular_file(root / results));
   }
-  CHECK(fitted >= 10);
+  CHECK(fitted.size() >= 10);
 }

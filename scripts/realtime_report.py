@@ -159,7 +159,7 @@ def main():
             print("| " + " | ".join(cells) + " |")
         else:
             print("  ".join(f"{c:>10}" for c in cells))
-    if len(rows) > 1:
+    if len(rows) >= 3:
         med = {k: statistics.median([r[k] for r in rows if r[k] is not None] or [float("nan")]) for _, k, _ in COLUMNS}
         cells = ["median"] + [fmt(med[k], d) for _, k, d in COLUMNS]
         print(("| " + " | ".join(cells) + " |") if args.markdown else "  ".join(f"{c:>10}" for c in cells))

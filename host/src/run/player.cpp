@@ -324,7 +324,6 @@ class PlayerLoop {
     record.frame_index = event.frame_index;
     note_frame_time(event.t_ns);
 
-    const auto taken = std::chrono::steady_clock::now();
     plugin_host::ChainFrame chain_frame{event.t_ns, event.frame_index, status_, last_frame_cpu_ns_};
     chain_frame.frame_period_ns =
         p_.config_.frame_rate_hz > 0 ? std::llround(1e9 / (p_.config_.frame_rate_hz * p_.config_.rate)) : 0;
@@ -361,7 +360,7 @@ class PlayerLoop {
       pose_output_ = false;
       cpu_ns = process(event, record);
       fate = record.outcome == FrameOutcome::Processed ? FrameFate::Processed : FrameFate::Refused;
-      if (arrival_.realtime) timed(event.t_ns, taken, record);
+      if (arrival_.realtime) timed(event.t_ns, record);
     }
     record.status = status_;
     p_.chain_.finish(decision, fate);
@@ -373,10 +372,12 @@ class PlayerLoop {
   /// Real time, after a frame went to the estimator: how long it kept the
   /// estimator busy and, when it gave a pose, that pose's latency, both on
   /// the player's clock.
-  void timed(int64_t t_ns, std::chrono::steady_clock::time_point taken, FrameRecord& record) {
+  void timed(int64_t t_ns, FrameRecord& record) {
     const auto now = std::chrono::steady_clock::now();
-    const int64_t wall_busy = std::chrono::duration_cast<std::chrono::nanoseconds>(now - taken).count();
-    last_frame_busy_ns_ = virtual_realtime() ? virtual_busy_ns_ : wall_busy;
+    // The wall time of add_frame alone, as the CPU time beside it is: a
+    // policy reads the share of the core left from their ratio, which the
+    // image decode before it would distort.
+    last_frame_busy_ns_ = virtual_realtime() ? virtual_busy_ns_ : frame_wall_ns_;
     if (!pose_output_) return;
     const int64_t latency = virtual_realtime()
                                 ? arrival_.start_ns + virtual_busy_ns_ - arrival_.arrival_ns
@@ -522,6 +523,8 @@ class PlayerLoop {
     }
     record.frame_cpu_ns = cpu_ns;
     last_frame_cpu_ns_ = cpu_ns;
+    frame_wall_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - wall0)
+                         .count();
     if (rc < 0) {
       record.outcome = FrameOutcome::Failed;
       record.reason = "estimator refused the frame " + estimator_failure(rc);
@@ -591,6 +594,7 @@ class PlayerLoop {
   bool pose_output_ = false;  ///< the frame in hand gave a pose
   int64_t last_pose_latency_ns_ = -1;
   int64_t last_frame_busy_ns_ = -1;
+  int64_t frame_wall_ns_ = 0;  ///< wall time of the last add_frame (an emulated board's wait included)
   std::optional<int64_t> last_pose_t_ns_;
 };
 

@@ -69,7 +69,8 @@ typedef struct crvios_frame_context {
                                          pose's output; -1 if none yet or offline */
   int64_t frame_period_ns;            /* nominal time between frames on the player's clock */
   int64_t last_frame_busy_ns;         /* how long the last processed frame kept the estimator
-                                         busy on the player's clock; -1 if none or offline */
+                                         busy on the player's clock (the wall clock: its
+                                         add_frame call); -1 if none or offline */
 } crvios_frame_context;
 
 /* The size of crvios_frame_context before the real-time fields were

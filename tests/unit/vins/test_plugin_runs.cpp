@@ -86,7 +86,7 @@ TEST_CASE("vins plugin on a short realistic rendered sequence: initializes and t
   CHECK(init_s > 0.0);
   CHECK(init_s < 6.0);  // motion from 2 s: initialized within 4 s of it
   CHECK(s["ate_matched_poses"].get<int>() > 100);
-  // The window solves every second frame (vins.solve_every_n_frames); the
+  // The window solves every second frame (backend.solve_interval); the
   // frames between get the IMU-propagated state, so every frame from the
   // first pose on has one.
   const size_t poses = crvios::eval::read_trajectory((r.out_dir / "trajectory.tum").string()).size();

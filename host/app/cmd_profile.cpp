@@ -1,9 +1,7 @@
 // crvios profile check PROFILE.json: validates a profile (structure, types,
 // ranges, and the plugins' parameters after loading them) and explains
 // every problem.
-#include <fstream>
 #include <iostream>
-#include <sstream>
 
 #include "command.hpp"
 #include "crvios/host/calibration.hpp"
@@ -20,15 +18,12 @@ struct CheckArgs {
 
 int check_command(const CheckArgs& args) {
   namespace fs = std::filesystem;
-  std::ifstream in(args.profile, std::ios::binary);
-  if (!in || fs::is_directory(args.profile)) throw crvios::InputError(args.profile + ": cannot open profile");
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = crvios::profile::read_profile_file(args.profile);
   crvios::profile::Profile profile;
   std::error_code ec;
   const fs::path absolute = fs::absolute(args.profile, ec);
   std::vector<crvios::profile::Issue> issues =
-      crvios::profile::check_profile_text(text.str(), args.profile, absolute.parent_path(), profile);
+      crvios::profile::check_profile_text(text, args.profile, absolute.parent_path(), profile);
   if (issues.empty()) {
     for (const auto& s : args.sets) crvios::profile::apply_override(profile, s);
     crvios::Calibration calibration = crvios::Calibration::euroc();

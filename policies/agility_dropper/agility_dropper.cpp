@@ -1,5 +1,6 @@
 #include "agility_dropper.hpp"
 
+#include <crvios/core/json/nesting.hpp>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -11,6 +12,7 @@ namespace crvios::policies {
 
 AgilityDropper::AgilityDropper(const crvios_policy_config& config) : sdk::Policy(config) {
   const std::string text = config.config_json ? config.config_json : "{}";
+  if (const auto deep = core::find_json_too_deep(text)) throw sdk::ConfigError("agility_dropper config " + deep->str());
   const auto c = nlohmann::json::parse(text, nullptr, false);
   if (!c.is_object() || !c.empty())
     throw sdk::ConfigError("agility_dropper takes no config (its settings are parameters); found " + text);

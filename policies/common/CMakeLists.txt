@@ -1,8 +1,10 @@
 # Code shared by the policy plugins: a view of the estimator's declared
 # parameters (lookup by canonical id, clamping and rounding to its bounds).
+# crvios::core gives every policy the nesting check it runs on its config
+# before parsing it.
 add_library(crvios_policy_common STATIC src/estimator_params.cpp)
 target_include_directories(crvios_policy_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(crvios_policy_common PUBLIC crvios::plugin_api)
+target_link_libraries(crvios_policy_common PUBLIC crvios::plugin_api crvios::core)
 set_target_properties(crvios_policy_common PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 crvios_warnings(crvios_policy_common)
 

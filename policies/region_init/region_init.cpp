@@ -2,6 +2,7 @@
 
 #include "table_files.hpp"
 
+#include <crvios/core/json/nesting.hpp>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -56,6 +57,7 @@ const char* region_name(Region r) { return r == Region::R1 ? "R1" : r == Region:
 }  // namespace
 
 CoefficientTable parse_coefficient_table(const std::string& json_text, const std::string& path) {
+  if (const auto deep = core::find_json_too_deep(json_text)) bad(path + deep->pointer, deep->message());
   json t;
   try {
     t = json::parse(json_text);
@@ -180,6 +182,8 @@ RegionInit::RegionInit(const crvios_policy_config& config) : sdk::Policy(config)
   r1_max_ = declare_param({"r1_max_ghz", "R1/R2 boundary: R1 below this nu_max", "GHz", 0.1, 10.0, 1.2, false, false});
   r2_max_ = declare_param({"r2_max_ghz", "R2/R3 boundary: R3 above this nu_max", "GHz", 0.1, 10.0, 2.1, false, false});
   json c;
+  if (const auto deep = core::find_json_too_deep(config.config_json ? config.config_json : ""))
+    bad(deep->pointer, deep->message());
   try {
     c = json::parse(config.config_json ? config.config_json : "{}");
   } catch (const json::exception& e) {

@@ -1,5 +1,7 @@
 #include "child.hpp"
 
+#include "crvios/core/json/nesting.hpp"
+
 #include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -114,6 +116,8 @@ Verdict run_in_child(const std::function<Verdict()>& body, double timeout_s, dou
     return {Outcome::Crash, std::string("killed by signal ") + std::to_string(sig) + " (" + strsignal(sig) + ")",
             nullptr};
   }
+  if (const auto deep = core::find_json_too_deep(text))
+    return {Outcome::Crash, "child reported a result nested too deep: " + deep->str(), nullptr};
   try {
     const nlohmann::json j = nlohmann::json::parse(text);
     Verdict v;

@@ -1,5 +1,6 @@
 #include "crvios/host/plot/plot.hpp"
 
+#include "crvios/core/json/nesting.hpp"
 #include "crvios/host/error.hpp"
 #include "crvios/host/eval/ate.hpp"
 #include "crvios/host/eval/report.hpp"
@@ -16,6 +17,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
 
 extern char** environ;
 
@@ -55,10 +57,13 @@ void require_file(const fs::path& p, const std::string& what) {
 }
 
 json read_summary(const fs::path& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError::at(path.string(), 0, "cannot open (expected the run's summary.json)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (const auto deep = core::find_json_too_deep(text.str())) throw InputError::at(path.string(), 0, deep->str());
   try {
-    return json::parse(in);
+    return json::parse(text.str());
   } catch (const json::exception& e) {
     throw InputError::at(path.string(), 0, std::string("not valid JSON: ") + e.what());
   }

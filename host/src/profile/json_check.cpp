@@ -4,6 +4,7 @@
 #include <set>
 #include <sstream>
 
+#include "crvios/core/json/nesting.hpp"
 #include "profile/suggest.hpp"
 
 namespace crvios::profile::detail {
@@ -11,16 +12,7 @@ namespace crvios::profile::detail {
 using nlohmann::json;
 
 std::string child_path(const std::string& path, const std::string& key) {
-  std::string escaped;
-  for (char c : key) {
-    if (c == '~')
-      escaped += "~0";
-    else if (c == '/')
-      escaped += "~1";
-    else
-      escaped += c;
-  }
-  return path + "/" + escaped;
+  return path + "/" + core::json_pointer_token(key);
 }
 
 std::string child_path(const std::string& path, size_t index) { return path + "/" + std::to_string(index); }
@@ -156,9 +148,12 @@ struct OpenContainer {
   std::set<std::string> seen;
 };
 
-std::string path_of(const std::vector<OpenContainer>& stack) {
+// Where the container stack[levels] sits: the current members of the
+// `levels` outer ones.
+std::string path_of(const std::vector<OpenContainer>& stack, size_t levels) {
   std::string path;
-  for (const auto& c : stack) path = c.is_object ? child_path(path, c.key) : child_path(path, c.index);
+  for (size_t i = 0; i < levels; ++i)
+    path = stack[i].is_object ? child_path(path, stack[i].key) : child_path(path, stack[i].index);
   return path;
 }
 
@@ -179,6 +174,10 @@ void line_column(const std::string& text, size_t byte, long& line, long& column)
 }  // namespace
 
 std::optional<json> parse_json_text(const std::string& text, const std::string& file, std::vector<Issue>& issues) {
+  if (const auto deep = core::find_json_too_deep(text)) {
+    issues.push_back(Issue{file, deep->pointer, deep->message()});
+    return std::nullopt;
+  }
   std::vector<OpenContainer> stack;
   std::vector<Issue> duplicates;
   json::parser_callback_t callback = [&](int /*depth*/, json::parse_event_t event, json& parsed) {
@@ -188,12 +187,12 @@ std::optional<json> parse_json_text(const std::string& text, const std::string& 
       case json::parse_event_t::key: {
         if (stack.empty()) break;
         const std::string key = parsed.is_string() ? parsed.get<std::string>() : parsed.dump();
-        const std::string parent = [&] {
-          std::vector<OpenContainer> outer(stack.begin(), stack.end() - 1);
-          return path_of(outer);
-        }();
+        // The path is built for a duplicate only: built for every key (with a
+        // copy of the stack) it made a document's cost grow with the
+        // product of its keys and its depth.
         if (!stack.back().seen.insert(key).second)
-          duplicates.push_back(Issue{file, child_path(parent, key), "duplicate key '" + key + "'"});
+          duplicates.push_back(
+              Issue{file, child_path(path_of(stack, stack.size() - 1), key), "duplicate key '" + key + "'"});
         stack.back().key = key;
         break;
       }

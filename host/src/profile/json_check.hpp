@@ -51,7 +51,9 @@ class Checker {
 
 /// Parses JSON text. On a syntax error or a number beyond a double adds one
 /// issue "file:line:column" and returns nullopt; duplicate keys are issues too (the document is still
-/// returned, the later value winning as in nlohmann::json).
+/// returned, the later value winning as in nlohmann::json). A text nested
+/// deeper than core::kJsonMaxDepth is one issue at the JSON path where it
+/// crosses the limit, found before parsing.
 std::optional<nlohmann::json> parse_json_text(const std::string& text, const std::string& file,
                                               std::vector<Issue>& issues);
 

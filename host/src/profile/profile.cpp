@@ -250,6 +250,11 @@ std::vector<Issue> check_profile_text(const std::string& text, const std::string
   std::vector<Issue> issues;
   out = Profile{};
   out.file = file;
+  if (text.size() > kMaxProfileBytes) {
+    issues.push_back(Issue{file, "", "larger than " + std::to_string(kMaxProfileBytes >> 20) +
+                                         " MiB, the most a profile may be (profiles are a few KB)"});
+    return issues;
+  }
   auto j = detail::parse_json_text(text, file, issues);
   if (!j) return issues;
   out.source = *j;
@@ -270,20 +275,23 @@ Profile parse_profile_text(const std::string& text, const std::string& file, con
   return p;
 }
 
-namespace {
-std::string read_file(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot open profile (" + std::strerror(errno) + ")");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-}  // namespace
-
-Profile load_profile(const fs::path& file) {
+std::string read_profile_file(const fs::path& file) {
   std::error_code ec;
   if (fs::is_directory(file, ec)) throw InputError(file.string() + ": is a folder, expected a profile .json file");
-  const std::string text = read_file(file);
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot open profile (" + std::strerror(errno) + ")");
+  std::string text;
+  char chunk[1 << 16];
+  while (text.size() <= kMaxProfileBytes && in.read(chunk, sizeof chunk)) text.append(chunk, sizeof chunk);
+  if (in.bad()) throw InputError(file.string() + ": cannot read profile (" + std::strerror(errno) + ")");
+  if (text.size() <= kMaxProfileBytes) text.append(chunk, static_cast<size_t>(in.gcount()));
+  if (text.size() > kMaxProfileBytes + 1) text.resize(kMaxProfileBytes + 1);
+  return text;
+}
+
+Profile load_profile(const fs::path& file) {
+  const std::string text = read_profile_file(file);
+  std::error_code ec;
   const fs::path absolute = fs::absolute(file, ec);
   Profile p = parse_profile_text(text, file.string(), (ec ? file : absolute).parent_path());
   p.file = file;

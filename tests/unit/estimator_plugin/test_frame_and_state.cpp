@@ -121,4 +121,10 @@ TEST_CASE("config: an object with known keys only, errors name the plugin") {
                        crvios::sdk::ConfigError);
   CHECK_THROWS_WITH_AS(parse_config("{", {}, "okvis"), doctest::Contains("okvis: config is not valid JSON"),
                        crvios::sdk::ConfigError);
+  // Refused before nlohmann::json's recursive parser sees it (the text a
+  // host passes through the ABI need not come from a checked profile).
+  const std::string deep = "{\"a\": " + std::string(100000, '[');
+  CHECK_THROWS_WITH_AS(parse_config(deep.c_str(), {"a"}, "msckf"),
+                       "msckf: config /a/0/0/0/0/0/0/0/…: JSON nested deeper than 64 levels (line 1, column 70)",
+                       crvios::sdk::ConfigError);
 }

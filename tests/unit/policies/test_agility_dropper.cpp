@@ -184,4 +184,8 @@ TEST_CASE("agility: inconsistent bounds are refused at start; config must be emp
   const crvios_policy_context ctx = e.context();
   CHECK(p->on_start(ctx, init.d) == CRVIOS_ERR_BAD_CONFIG);
   CHECK_THROWS_AS(AgilityDropper(test::config(R"({"l_alpha": 3})")), crvios::sdk::ConfigError);
+  const std::string deep(100000, '[');
+  CHECK_THROWS_WITH_AS(AgilityDropper(test::config(deep.c_str())),
+                       "agility_dropper config /0/0/0/0/0/0/0/0/…: JSON nested deeper than 64 levels (line 1, column 65)",
+                       crvios::sdk::ConfigError);
 }

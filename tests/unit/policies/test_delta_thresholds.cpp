@@ -207,3 +207,12 @@ TEST_CASE("delta: diagnostics carry the inputs of the decision") {
   CHECK(d.diag("phi") == 200);
   CHECK(d.diag("lambda_initial") == 10);
 }
+
+TEST_CASE("delta: a config is refused with its path when too deep to parse, else when not empty") {
+  const std::string deep = "{\"x\": " + std::string(100000, '[');
+  CHECK_THROWS_WITH_AS(DeltaThresholds(test::config(deep.c_str())),
+                       "delta_thresholds config /x/0/0/0/0/0/0/0/…: JSON nested deeper than 64 levels (line 1, column 70)",
+                       crvios::sdk::ConfigError);
+  CHECK_THROWS_WITH_AS(DeltaThresholds(test::config(R"({"x": 1})")), doctest::Contains("takes no config"),
+                       crvios::sdk::ConfigError);
+}

@@ -200,6 +200,9 @@ TEST_CASE("region_init: configuration errors") {
         "region_init config /table_dir: names where the table given by table is looked for; table is missing");
   CHECK(error_of(R"({"table": "msckf", "table_file": "/x.json"})") ==
         "region_init config /table_file: give either table (a name) or table_file (a path), not both");
+  const std::string deep = R"({"tables": {"x": )" + std::string(100000, '[');
+  CHECK(error_of(deep.c_str()) ==
+        "region_init config /tables/x/0/0/0/0/0/0/…: JSON nested deeper than 64 levels (line 1, column 80)");
 }
 
 TEST_CASE("region_init: tables by name, by file, inline; the file's errors name its path") {
@@ -252,6 +255,13 @@ TEST_CASE("region_init: tables by name, by file, inline; the file's errors name 
   std::ofstream(not_json) << "{\"regions\": ";
   CHECK(error_of({{"table", "broken"}, {"table_dir", tmp.string()}})
             .find("region_init table file " + not_json + " (config /table): not JSON") == 0);
+  // A table file is refused at the point where it nests deeper than 64 levels, before it is parsed.
+  const std::string deep = (tmp / "deep.json").string();
+  const std::string prefix = "{\"nu_unit\": \"GHz\",\n  \"regions\": {\"R1\": {\"a\": ";
+  std::ofstream(deep) << prefix << std::string(1000000, '[') << std::string(1000000, ']') << "}}}";
+  CHECK(error_of({{"table_file", deep}}) ==
+        "region_init table file " + deep + " (config /table_file): /regions/R1/a/0/0/0/0/0/…: JSON nested deeper than " +
+            "64 levels (line 2, column " + std::to_string(prefix.size() - prefix.find('\n') - 1 + 62) + ")");
 }
 
 TEST_CASE("region_init: without tables it reports the region and sets nothing") {

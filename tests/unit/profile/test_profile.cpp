@@ -397,3 +397,72 @@ TEST_CASE("estimator isolation: default in_process, process with its timeout, re
   CHECK(any_issue(issues_of(R"({"name": "m", "estimator": {"plugin": "x", "isolation_timeout": 1}})"),
                   "/estimator/isolation_timeout", "isolation_timeout_s"));
 }
+
+TEST_CASE("a duplicate key deep in a config is named by its whole path") {
+  const auto issues = issues_of(R"({"name": "m", "estimator": {"plugin": "x", "config": {"a": [0, {"b": 1, "b": 2}]}}})");
+  REQUIRE(issues.size() == 1);
+  CHECK(issues[0].json_path == "/estimator/config/a/1/b");
+}
+
+TEST_CASE("a profile nested deeper than 64 levels is one issue at its JSON path, with the limit, line and column") {
+  // Root, estimator and config are 3 levels: 61 arrays in config make 64.
+  const std::string prefix = R"({"name": "m", "estimator": {"plugin": "x", "config": {"a": )";
+  const std::string suffix = "}}}";
+  Profile p;
+  REQUIRE(issues_of(prefix + std::string(61, '[') + std::string(61, ']') + suffix, &p).empty());
+  CHECK(p.estimator.config_json == "{\"a\":" + std::string(61, '[') + std::string(61, ']') + "}");
+
+  const auto issues = issues_of(prefix + std::string(62, '[') + std::string(62, ']') + suffix);
+  REQUIRE(issues.size() == 1);
+  CHECK(issues[0].str() == "test.json: /estimator/config/a/0/0/0/0/0/…: JSON nested deeper than 64 levels (line 1, column " +
+                               std::to_string(prefix.size() + 62) + ")");
+
+  // Too deep for nlohmann::json's recursion (100,000 arrays overflowed the
+  // stack); the closing brackets need not even be there.
+  for (const size_t n : {size_t{100000}, size_t{1000000}}) {
+    const auto arrays = issues_of(std::string(n, '[') + std::string(n, ']'));
+    REQUIRE(arrays.size() == 1);
+    CHECK(arrays[0].str() == "test.json: /0/0/0/0/0/0/0/0/…: JSON nested deeper than 64 levels (line 1, column 65)");
+    std::string nested_objects = prefix;
+    for (size_t i = 0; i < n; ++i) nested_objects += "{\"a\": ";
+    const auto objects = issues_of(nested_objects);
+    REQUIRE(objects.size() == 1);
+    CHECK(objects[0].json_path == "/estimator/config/a/a/a/a/a/a/…");
+    CHECK(objects[0].message.find("JSON nested deeper than 64 levels (line 1, column ") == 0);
+  }
+}
+
+TEST_CASE("brackets inside a string are text, not nesting") {
+  Profile p;
+  const std::string brackets = std::string(100000, '[') + std::string(100000, '{');
+  REQUIRE(issues_of(R"({"name": "m", "description": ")" + brackets + R"(", "estimator": {"plugin": "x"}})", &p).empty());
+  CHECK(p.description == brackets);
+}
+
+TEST_CASE("a profile text over 16 MiB is refused before parsing; one of 16 MiB is read") {
+  CHECK(crvios::profile::kMaxProfileBytes == 16u << 20);
+  const std::string head = R"({"name": "m", "estimator": {"plugin": "x"}, "description": ")";
+  const std::string tail = "\"}";
+  const std::string at_limit = head + std::string(crvios::profile::kMaxProfileBytes - head.size() - tail.size(), 'x') + tail;
+  REQUIRE(at_limit.size() == crvios::profile::kMaxProfileBytes);
+  CHECK(issues_of(at_limit).empty());
+  const auto over = issues_of(head + "x" + at_limit.substr(head.size()));
+  REQUIRE(over.size() == 1);
+  CHECK(over[0].str() == "test.json: larger than 16 MiB, the most a profile may be (profiles are a few KB)");
+
+  // A file is read no further than the limit: a larger one is refused the same way.
+  const fs::path dir = fs::path(CRVIOS_TEST_TMP_DIR) / "profile";
+  fs::create_directories(dir);
+  const fs::path big = dir / "big.json";
+  std::ofstream(big, std::ios::binary) << at_limit << std::string(1 << 20, ' ');
+  CHECK(crvios::profile::read_profile_file(big).size() == crvios::profile::kMaxProfileBytes + 1);
+  CHECK_THROWS_WITH_AS(crvios::profile::load_profile(big),
+                       ("profile " + big.string() + " has 1 problem:\n  " + big.string() +
+                        ": larger than 16 MiB, the most a profile may be (profiles are a few KB)")
+                           .c_str(),
+                       crvios::InputError);
+  const fs::path exact = dir / "exact.json";
+  std::ofstream(exact, std::ios::binary) << at_limit;
+  CHECK(crvios::profile::read_profile_file(exact) == at_limit);
+  CHECK(crvios::profile::load_profile(exact).name == "m");
+}

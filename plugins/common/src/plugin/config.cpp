@@ -1,5 +1,6 @@
 #include "crvios/common/plugin/config.hpp"
 
+#include <crvios/core/json/nesting.hpp>
 #include <crvios/sdk/plugin.hpp>
 
 #include <algorithm>
@@ -8,6 +9,8 @@ namespace crvios::common::plugin {
 
 nlohmann::json parse_config(const char* text, const std::vector<std::string>& known, const std::string& who) {
   nlohmann::json j;
+  if (const auto deep = core::find_json_too_deep(text ? text : ""))
+    throw sdk::ConfigError(who + ": config " + deep->str());
   try {
     j = nlohmann::json::parse(text ? text : "{}");
   } catch (const std::exception& e) {

@@ -118,6 +118,16 @@ struct Issue {
   std::string str() const;
 };
 
+/// The longest profile text accepted, in bytes. Real profiles are a few KB;
+/// a text of 100 MB took seconds and gigabytes to parse before any error.
+constexpr size_t kMaxProfileBytes = size_t{16} << 20;
+
+/// The text of a profile file: all of it, or the first kMaxProfileBytes + 1
+/// bytes of a longer file (which check_profile_text then refuses, without
+/// reading the rest). Throws crvios::InputError for a folder or a file that
+/// cannot be read.
+std::string read_profile_file(const std::filesystem::path& file);
+
 /// Reads, parses and validates a profile file. Collects every problem and
 /// throws crvios::InputError listing all of them (one a line).
 Profile load_profile(const std::filesystem::path& file);

@@ -25,7 +25,7 @@ import statistics
 import subprocess
 
 from .results import read_results
-from .spec import SOURCE_ROOT, SweepError, boards_catalogue
+from .spec import SOURCE_ROOT, SweepError, boards_catalogue, load_json
 
 
 def classify(cores, ghz, r1=1.2, r2=2.1):
@@ -229,8 +229,7 @@ def lambda_list(text):
 def cmd_fit(args):
     base = None
     if args.base_table:
-        with open(args.base_table) as f:
-            base = json.load(f)
+        base = load_json(args.base_table)
     defaults = declared_defaults(args.crvios, args.estimator)
     nu_ref = args.reference_ghz or machine_ghz()
     table = fit_table(os.path.abspath(args.results), args.estimator, args.epsilon, args.lam, args.cost, nu_ref,

@@ -4,6 +4,7 @@ value. Errors name the file and the JSON path."""
 import itertools
 import json
 import os
+import re
 
 import jsonschema
 
@@ -19,12 +20,90 @@ def json_path(parts):
     return "/" + "/".join(str(p) for p in parts)
 
 
+# The nesting limit of the host's JSON readers (libs/core, crvios/core/json/nesting.hpp):
+# json.load recurses once per level and a deep file ends in a RecursionError.
+MAX_JSON_DEPTH = 64
+# The longest JSON file read, as the host's profile limit (kMaxProfileBytes):
+# sweep files and profiles are a few KB, and json and jsonschema take minutes on 100 MB.
+MAX_JSON_BYTES = 16 << 20
+# The pointer of a too deep file names this many levels, then "/…".
+_SHOWN_LEVELS = 8
+_SHOWN_KEY_CHARS = 32
+# A string literal (escapes included; unterminated at the end of the text)
+# or a bracket: brackets inside strings do not count.
+_STRING = r'"[^"\\]*(?:\\.[^"\\]*)*"?'
+_NESTING = re.compile(_STRING + r"|[][{}]", re.DOTALL)
+# The same with the commas, which say where in an array or object one is.
+_MEMBERS = re.compile(_STRING + r"|[][{},]", re.DOTALL)
+
+
+def _pointer_at(text, end):
+    """The RFC 6901 pointer of the value at text[end], as far as _SHOWN_LEVELS."""
+    levels = []  # [is_object, expecting_key, key or index] of the shown levels
+    depth = 0
+    for m in _MEMBERS.finditer(text, 0, end):
+        t = m.group()
+        if t[0] == '"':
+            if 1 <= depth <= _SHOWN_LEVELS and levels[-1][0] and levels[-1][1]:
+                try:
+                    key = json.loads(t)
+                except ValueError:
+                    key = t[1:-1]
+                levels[-1][1:] = [False, key if len(key) <= _SHOWN_KEY_CHARS else key[:_SHOWN_KEY_CHARS] + "…"]
+        elif t in "[{":
+            depth += 1
+            if depth <= _SHOWN_LEVELS:
+                levels.append([t == "{", t == "{", "" if t == "{" else 0])
+        elif t in "]}":
+            if depth > 0:
+                if depth <= _SHOWN_LEVELS:
+                    levels.pop()
+                depth -= 1
+        elif 1 <= depth <= _SHOWN_LEVELS:  # a comma
+            if levels[-1][0]:
+                levels[-1][1] = True
+            else:
+                levels[-1][2] += 1
+    pointer = "".join("/" + str(v).replace("~", "~0").replace("/", "~1") for _, _, v in levels)
+    return pointer + ("/…" if depth > _SHOWN_LEVELS else "")
+
+
+def json_too_deep(text, limit=MAX_JSON_DEPTH):
+    """Where `text` first nests [ and { deeper than `limit`, found in one pass
+    without parsing it: "<pointer>: JSON nested deeper than 64 levels (line L,
+    column C)", or None."""
+    depth = 0
+    for m in _NESTING.finditer(text):
+        t = m.group()
+        if t in "[{":
+            depth += 1
+            if depth > limit:
+                pos = m.start()
+                line = text.count("\n", 0, pos) + 1
+                column = pos - (text.rfind("\n", 0, pos) + 1) + 1
+                return (f"{_pointer_at(text, pos)}: JSON nested deeper than {limit} levels "
+                        f"(line {line}, column {column})")
+        elif t in "]}" and depth > 0:
+            depth -= 1
+    return None
+
+
 def load_json(path):
     try:
         with open(path) as f:
-            return json.load(f)
+            text = f.read(MAX_JSON_BYTES + 1)
+        if len(text.encode()) > MAX_JSON_BYTES:
+            raise SweepError(f"{path}: larger than {MAX_JSON_BYTES >> 20} MiB, the most crvios_sweep reads "
+                             "(sweep files and profiles are a few KB)")
     except OSError as e:
         raise SweepError(f"{path}: cannot read: {e.strerror}")
+    except ValueError as e:  # not UTF-8
+        raise SweepError(f"{path}: not JSON: {e}")
+    deep = json_too_deep(text)
+    if deep:
+        raise SweepError(f"{path}: {deep}")
+    try:
+        return json.loads(text)
     except ValueError as e:
         raise SweepError(f"{path}: not JSON: {e}")
 

@@ -181,6 +181,18 @@ def case_bad_input():
     r = sweep("check", path)
     check(r.returncode == 2 and "/grid/frontend.grid_rows,frontend.grid_cols/1: expected 2 value(s)" in r.stderr,
           "a joint grid value of the wrong length is named")
+    # Deeper than the host's JSON readers take (64 levels): a clear error at the
+    # place, not json's RecursionError. Brackets in a string are no nesting.
+    path = os.path.join(WORK, "deep.json")
+    with open(path, "w") as f:
+        f.write('{"name": "deep", "note": "' + "[" * 1000 + '",\n "grid": ' + "[" * 100000 + "]" * 100000 + "}")
+    r = sweep("check", path)
+    check(r.returncode == 2 and f"{path}: /grid/0/0/0/0/0/0/0/…: JSON nested deeper than 64 levels (line 2, column 73)"
+          in r.stderr and "Traceback" not in r.stderr, "a sweep file nested too deep is refused with its JSON path")
+    with open(path, "w") as f:
+        f.write('{"name": "big", "note": "' + "x" * (16 << 20) + '"}')
+    r = sweep("check", path)
+    check(r.returncode == 2 and f"{path}: larger than 16 MiB" in r.stderr, "a sweep file over 16 MiB is refused unparsed")
     path = write_sweep("bad4", order="seeds")
     r = sweep("check", path)
     check(r.returncode == 2 and "/order" in r.stderr, "an unknown point order is named by its JSON path")

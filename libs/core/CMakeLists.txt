@@ -1,8 +1,9 @@
 # crvios_core: the neutral code that both the host (the simulator, bench,
 # run) and the estimator plugins need, in the role basalt-headers plays for
-# basalt: camera models, SO(3) helpers, splines, the CPU clocks and the
-# percentile used in reports. It depends on the ABI types and Eigen only, so
-# that host/ never includes plugins/ and plugins never include host/.
+# basalt: camera models, SO(3) helpers, splines, the CPU clocks, the
+# percentile used in reports and the nesting limit of every JSON text read
+# (the host's and the plugins'). It depends on the ABI types and Eigen only,
+# so that host/ never includes plugins/ and plugins never include host/.
 #
 # Static and PIC: it is linked into the crvios executable and into plugin
 # .so files. Hidden visibility, so that nothing of it leaks out of a plugin

@@ -10,7 +10,8 @@ namespace crvios::policies {
 
 DeltaThresholds::DeltaThresholds(const crvios_policy_config& config) : sdk::Policy(config) {
   const std::string text = config.config_json ? config.config_json : "{}";
-  if (const auto deep = core::find_json_too_deep(text)) throw sdk::ConfigError("delta_thresholds config " + deep->str());
+  if (const auto deep = core::find_json_too_deep(text))
+    throw sdk::ConfigError("delta_thresholds config " + deep->str());
   const auto c = nlohmann::json::parse(text, nullptr, false);
   if (!c.is_object() || !c.empty())
     throw sdk::ConfigError("delta_thresholds takes no config (its settings are parameters); found " + text);

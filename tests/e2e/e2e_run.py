@@ -161,9 +161,11 @@ def case_misspelled(env):
     deep = env.profile("deep.json", head + "[" * 100000 + "]" * 100000 + "}}}")
     # Root, estimator and config are 3 levels: the 62nd array is the 65th.
     error = f"{deep}: /estimator/config/a/0/0/0/0/0/…: JSON nested deeper than 64 levels (line 1, column {len(head) + 62})"
-    for command in (["profile", "check", deep], ["run", deep, "--dataset", env.micro, "--out", os.path.join(env.work, "never")]):
+    never = os.path.join(env.work, "never")
+    for command in (["profile", "check", deep], ["run", deep, "--dataset", env.micro, "--out", never]):
         p = env.run(*command)
-        check(p.returncode == 2 and error in p.stderr, f"crvios {command[0]} refuses a profile nested too deep with its path")
+        check(p.returncode == 2 and error in p.stderr,
+              f"crvios {command[0]} refuses a profile nested too deep with its path")
     syntax = env.profile("syntax.json", '{\n  "name": "x",\n  "estimator": {"plugin": "imu_dead_reckoning",}\n}\n')
     p = env.run("profile", "check", syntax)
     check(p.returncode == 2 and "syntax.json:3:" in p.stderr, "a JSON syntax error names file:line")

@@ -187,9 +187,10 @@ std::optional<json> parse_json_text(const std::string& text, const std::string& 
       case json::parse_event_t::key: {
         if (stack.empty()) break;
         const std::string key = parsed.is_string() ? parsed.get<std::string>() : parsed.dump();
-        // The path is built for a duplicate only: built for every key (with a
-        // copy of the stack) it made a document's cost grow with the
-        // product of its keys and its depth.
+        // The path is built for a duplicate only. Built for every key, from a
+        // copy of the open containers with the keys they had seen, it cost
+        // each key time in the depth and in its ancestors' keys: quadratic
+        // time for deeply nested objects or wide ones under wide ones.
         if (!stack.back().seen.insert(key).second)
           duplicates.push_back(
               Issue{file, child_path(path_of(stack, stack.size() - 1), key), "duplicate key '" + key + "'"});

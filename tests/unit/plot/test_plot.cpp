@@ -1,6 +1,7 @@
 // `crvios plot`: the PNGs of a short msckf run, with and without ground
-// truth, and the errors for a folder that is no run and for a Python that
-// cannot draw. Skipped, visibly, where python3 lacks numpy or matplotlib.
+// truth, and the errors for a folder that is no run, for a summary.json
+// nested too deep to parse and for a Python that cannot draw. Skipped,
+// visibly, where python3 lacks numpy or matplotlib.
 #include <crvios/host/error.hpp>
 #include <crvios/host/plot/plot.hpp>
 #include <crvios/test_support/runs.hpp>
@@ -31,6 +32,13 @@ void check_png(const fs::path& png) {
   CHECK(fs::file_size(png) > 15'000);
 }
 
+/// True, said visibly as a skip, where python3 lacks numpy or matplotlib.
+bool cannot_draw() {
+  const std::string why = crvios::plot::plotting_unavailable();
+  if (!why.empty()) MESSAGE("SKIPPED: " << why);
+  return !why.empty();
+}
+
 std::string error_of(const crvios::plot::PlotOptions& o) {
   try {
     crvios::plot::plot_run(o);
@@ -44,11 +52,7 @@ std::string error_of(const crvios::plot::PlotOptions& o) {
 }  // namespace
 
 TEST_CASE("crvios plot on a short msckf run: trajectory, errors and adaptation PNGs") {
-  const std::string why = crvios::plot::plotting_unavailable();
-  if (!why.empty()) {
-    MESSAGE("SKIPPED: " << why);
-    return;
-  }
+  if (cannot_draw()) return;
   const fs::path dir = fs::path(CRVIOS_TEST_TMP_DIR) / "plot";
   const fs::path data = dir / "data";
   crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 4.0, 3);
@@ -110,4 +114,18 @@ TEST_CASE("crvios plot on a folder that is not a run names the missing file") {
   } catch (const crvios::InputError& e) {
     CHECK(contains(e.what(), (dir / "trajectory.tum").string() + ": missing file (expected a crvios run folder"));
   }
+}
+
+TEST_CASE("crvios plot refuses a summary.json nested too deep to parse, naming it") {
+  if (cannot_draw()) return;
+  const fs::path dir = fs::path(CRVIOS_TEST_TMP_DIR) / "plot_deep_summary";
+  fs::create_directories(dir);
+  std::ofstream(dir / "trajectory.tum") << "";
+  std::ofstream(dir / "frames.csv") << "";
+  std::ofstream(dir / "summary.json") << "{\"groundtruth\": " << std::string(100000, '[') << std::string(100000, ']')
+                                      << "}";
+  crvios::plot::PlotOptions o;
+  o.run_dir = dir;
+  CHECK(error_of(o) == (dir / "summary.json").string() +
+                           ": /groundtruth/0/0/0/0/0/0/0/…: JSON nested deeper than 64 levels (line 1, column 80)");
 }

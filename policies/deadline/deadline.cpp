@@ -26,7 +26,7 @@ constexpr Rung kRungs[] = {{1.0, 1, 1.0},  {0.75, 1, 1.0}, {0.55, 1, 0.75},
                            {0.55, 2, 0.5}, {0.4, 2, 0.5},  {0.0, 2, 0.25}};  // 0: min_fraction
 
 constexpr double kMeanRate = 0.2;      ///< weight of a new frame in the learned mean
-constexpr double kHighDecay = 0.95;    ///< per processed frame, of the learned maximum
+constexpr double kHighDecay = 0.95;    ///< per processed frame, of the learned maximum's excess over the mean
 constexpr double kFixedShare = 0.35;   ///< prior: the part of a frame's cost that Phi does not scale
 constexpr double kSolveShare = 0.4;    ///< prior: the part of the mean cost that the solve interval divides
 constexpr double kIterationShare = 0.3;  ///< prior: the part of a frame's cost that the iterations scale
@@ -43,7 +43,7 @@ Deadline::Deadline(const crvios_policy_config& config) : sdk::Policy(config) {
   chi_t_ = declare_param({"chi_threshold", "chi_T: the core usage to stay under", "%", 1, 100, 95, false, false});
   chi_margin_ = declare_param({"chi_margin", "planned distance under chi_T", "%", 0, 50, 2, false, false});
   max_gap_s_ = declare_param({"max_gap_s", "longest time between processed frames", "s", 0.05, 10, 0.3, false, false});
-  utilization_ = declare_param({"utilization", "most of the time the estimator is planned busy", "", 0.05, 1, 0.7,
+  utilization_ = declare_param({"utilization", "most of the time the estimator is planned busy", "", 0.05, 1, 0.9,
                                 false, false});
   latency_fraction_ = declare_param({"latency_fraction", "planned frame time as a fraction of the deadline", "", 0.1,
                                      1, 0.8, false, false});
@@ -103,9 +103,15 @@ void Deadline::build_ladder(const crvios_frame_context& frame) {
 void Deadline::learn(const crvios_frame_context& frame) {
   if (!awaiting_cost_ || frame.last_frame_cpu_ns <= 0) return;
   const double cpu = static_cast<double>(frame.last_frame_cpu_ns);
-  Setting& s = ladder_[*awaiting_cost_];
+  const size_t visited = *awaiting_cost_;
+  Setting& s = ladder_[visited];
   s.mean_ns = s.mean_ns < 0 ? cpu : s.mean_ns + kMeanRate * (cpu - s.mean_ns);
-  s.high_ns = s.high_ns < 0 ? cpu : std::max(cpu, s.high_ns * kHighDecay);
+  s.high_ns = s.high_ns < 0 ? cpu : std::max(cpu, s.mean_ns + (s.high_ns - s.mean_ns) * kHighDecay);
+  // A spike is forgotten on every rung, visited or not: else one dear frame
+  // at a rung the policy then leaves would keep it from ever coming back.
+  for (size_t r = 0; r < ladder_.size(); ++r)
+    if (r != visited && ladder_[r].high_ns >= 0)
+      ladder_[r].high_ns = ladder_[r].mean_ns + (ladder_[r].high_ns - ladder_[r].mean_ns) * kHighDecay;
   awaiting_cost_.reset();
   late_handled_ = false;
   if (frame.last_frame_busy_ns <= 0) return;
@@ -210,6 +216,7 @@ int32_t Deadline::on_decide(const crvios_frame_context& frame, crvios_decision& 
   const bool values_ok = frame.estimator_values != nullptr && frame.estimator_param_count == params_.size();
   if (!built_ && values_ok) build_ladder(frame);
   learn(frame);
+  decided_initializing_ = frame.estimator_status == CRVIOS_TRACKING_INITIALIZING;
   replan(frame.t_ns, period_ns, deadline_ns);
 
   sdk::add_diagnostic(out, "chi_T", param(chi_t_));
@@ -254,7 +261,10 @@ int32_t Deadline::on_decide(const crvios_frame_context& frame, crvios_decision& 
 int32_t Deadline::on_frame_done(const crvios_frame_outcome& outcome) {
   if (!outcome.processed) return CRVIOS_OK;
   last_processed_t_ns_ = outcome.t_ns;
-  if (!ladder_.empty()) awaiting_cost_ = current_.rung;
+  // A frame that finds the estimator initializing costs what initialization
+  // costs (vins's structure from motion: ten times a tracked frame), not
+  // what the setting does: it teaches the cost model nothing.
+  if (!ladder_.empty() && !decided_initializing_) awaiting_cost_ = current_.rung;
   return CRVIOS_OK;
 }
 

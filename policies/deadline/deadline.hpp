@@ -108,6 +108,7 @@ class Deadline : public sdk::Policy {
   double lambda_ = 0, lambda_quiet_ = 0, share_ = 1;
   double others_resource_ = 0;  ///< chi minus the process's own usage, latest sample
   bool late_handled_ = false;   ///< a frame was already dropped for the last late pose
+  bool decided_initializing_ = false;  ///< the frame decided last found the estimator initializing
 };
 
 }  // namespace crvios::policies

@@ -49,7 +49,7 @@ struct Run {
 };
 
 Run play(test::Estimator& e, crvios::sdk::Policy& policy, int frames, double (*load)(int),
-         uint32_t context_size = sizeof(crvios_frame_context)) {
+         uint32_t context_size = sizeof(crvios_frame_context), int initializing_frames = 0) {
   test::LogicPolicy link(policy, "deadline");
   test::Target target(e);
   crvios::plugin_host::PolicyChain chain(target, {&link});
@@ -57,7 +57,9 @@ Run play(test::Estimator& e, crvios::sdk::Policy& policy, int frames, double (*l
   Run run;
   int64_t last_cpu = -1, last_busy = -1, last_latency = -1;
   for (int k = 0; k < frames; ++k) {
-    ChainFrame f{1000000000LL + k * kPeriodNs, static_cast<uint64_t>(k), CRVIOS_TRACKING_OK, last_cpu};
+    const bool initializing = k < initializing_frames;
+    ChainFrame f{1000000000LL + k * kPeriodNs, static_cast<uint64_t>(k),
+                 initializing ? CRVIOS_TRACKING_INITIALIZING : CRVIOS_TRACKING_OK, last_cpu};
     f.frames_waiting = 0;
     f.queue_capacity = 3;
     f.last_pose_latency_ns = last_latency;
@@ -75,7 +77,8 @@ Run play(test::Estimator& e, crvios::sdk::Policy& policy, int frames, double (*l
       continue;
     }
     run.outcome += 'P';
-    last_cpu = std::llround(1e6 + 2e4 * phi);
+    // Initializing costs 60 ms a frame (vins's structure from motion), whatever the setting.
+    last_cpu = initializing ? 60000000 : std::llround(1e6 + 2e4 * phi);
     last_busy = std::llround(static_cast<double>(last_cpu) * kScale / (1.0 - load(k)));
     last_latency = last_busy;
     run.board_cpu_ns.push_back(static_cast<double>(last_cpu) * kScale);
@@ -208,4 +211,14 @@ TEST_CASE("deadline: no drop while the estimator initializes, and none offline")
   d = chain.decide(f);
   CHECK_FALSE(d.drop);
   CHECK(d.answers[0].decision.reason == "offline: no deadline");
+}
+
+TEST_CASE("deadline: the frames of initialization teach the cost model nothing") {
+  // 84 ms on the board each: over the latency target (80 ms), so a model
+  // that learned them would leave rung 0 for good on a quiet core.
+  test::Estimator e = vins_like();
+  std::unique_ptr<crvios::sdk::Policy> policy(make_deadline());
+  const Run run = play(e, *policy, 200, quiet, sizeof(crvios_frame_context), 20);
+  CHECK(run.outcome == std::string(200, 'P'));
+  for (double phi : run.features) CHECK(phi == 150);
 }

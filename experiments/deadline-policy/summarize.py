@@ -2,7 +2,7 @@
 """The tables of this record from a folder of run folders named
 <profile>-<SEQ>-s<seed> (as run.sh writes them).
 
-  experiments/deadline-policy/summarize.py RUNS_DIR [--markdown]
+  experiments/deadline-policy/summarize.py RUNS_DIR [--csv runs.csv]
 
 Per estimator and sequence, medians over the seeds found of: translation
 RMSE (posyaw) and its ratio to the same render's unstressed baseline
@@ -11,6 +11,7 @@ chi recovery after an onset and the highest 1 s mean of chi in the stress
 windows (scripts/realtime_report.py), and CPU %.
 """
 import argparse
+import csv
 import os
 import re
 import statistics
@@ -26,6 +27,7 @@ GROUPS = [
     ("random load", ["baseline-randomload", "realtime-randomload"]),
     ("i3", ["crvios-i3", "crvios-realtime-i3"]),
     ("rpi4", ["baseline-rpi4", "crvios-rpi4", "crvios-realtime-rpi4"]),
+    ("real load (stress-ng)", ["baseline-stressng", "realtime-stressng"]),
 ]
 
 
@@ -64,9 +66,21 @@ def fmt(v, digits):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("runs")
-    ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--csv", help="also write one row per run to this file (run folder names only)")
     a = ap.parse_args()
     runs = collect(a.runs)
+    if a.csv:
+        keys = ["ate_m", "cpu_percent", "processed", "dropped", "lost_lag", "p50_ms", "p99_ms", "max_ms",
+                "max_gap_s", "onsets", "worst_recovery_s", "peak_chi_1s", "diverged"]
+        with open(a.csv, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["run", "estimator", "sequence", "seed", "profile"] + keys)
+            for est in sorted(runs):
+                for seq in sorted(runs[est]):
+                    for variant in sorted(runs[est][seq]):
+                        for seed, r in sorted(runs[est][seq][variant].items()):
+                            w.writerow([os.path.basename(os.path.normpath(r["run"])), est, seq, seed,
+                                        f"{est}-{variant}"] + [r[k] for k in keys])
     head = ["estimator", "sequence", "profile", "seeds", "ATE m", "ATE / unstressed", "lost", "p99 ms", "max gap s",
             "recovery s", "chi 1s max", "CPU %", "CPU / baseline"]
     for title, variants in GROUPS:
@@ -78,7 +92,8 @@ def main():
                 by = runs[est][seq]
                 reference = by.get("baseline-i3", {})
                 cpu_ref_name = {"rpi4": "baseline-rpi4", "i3": "baseline-i3", "no load": "baseline-realtime-i3",
-                                "random load": "baseline-randomload"}.get(title, "baseline-stress")
+                                "random load": "baseline-randomload",
+                                "real load (stress-ng)": "baseline-stressng"}.get(title, "baseline-stress")
                 cpu_ref = by.get(cpu_ref_name, {})
                 for v in variants:
                     seeds = sorted(by.get(v, {}))

@@ -155,13 +155,19 @@ TEST_CASE("deadline: from an older host (no real-time fields) it decides and nev
   CHECK(run.reasons[150] == "the host sends no real-time fields: no deadline");
 }
 
-TEST_CASE("deadline: a newer frame waiting makes the frame in hand stale; a late pose drops one frame") {
+/// A deadline policy in the host's chain over a vins-like estimator, started.
+struct Chain {
   test::Estimator e = vins_like();
-  std::unique_ptr<crvios::sdk::Policy> policy(make_deadline());
-  test::LogicPolicy link(*policy, "deadline");
-  test::Target target(e);
-  crvios::plugin_host::PolicyChain chain(target, {&link});
-  chain.start(e.cpu, 20);
+  std::unique_ptr<crvios::sdk::Policy> policy{make_deadline()};
+  test::LogicPolicy link{*policy, "deadline"};
+  test::Target target{e};
+  crvios::plugin_host::PolicyChain chain{target, {&link}};
+  Chain() { chain.start(e.cpu, 20); }
+};
+
+TEST_CASE("deadline: a newer frame waiting makes the frame in hand stale; a late pose drops one frame") {
+  Chain c;
+  crvios::plugin_host::PolicyChain& chain = c.chain;
   const auto frame = [&](int k, uint32_t waiting, int64_t latency) {
     ChainFrame f{1000000000LL + k * kPeriodNs, static_cast<uint64_t>(k), CRVIOS_TRACKING_OK, 4000000};
     f.frames_waiting = waiting;
@@ -191,12 +197,8 @@ TEST_CASE("deadline: a newer frame waiting makes the frame in hand stale; a late
 }
 
 TEST_CASE("deadline: no drop while the estimator initializes, and none offline") {
-  test::Estimator e = vins_like();
-  std::unique_ptr<crvios::sdk::Policy> policy(make_deadline());
-  test::LogicPolicy link(*policy, "deadline");
-  test::Target target(e);
-  crvios::plugin_host::PolicyChain chain(target, {&link});
-  chain.start(e.cpu, 20);
+  Chain c;
+  crvios::plugin_host::PolicyChain& chain = c.chain;
   ChainFrame f{1000000000LL, 0, CRVIOS_TRACKING_INITIALIZING, 4000000};
   f.frames_waiting = 3;
   f.queue_capacity = 3;

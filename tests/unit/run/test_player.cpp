@@ -347,6 +347,17 @@ TEST_CASE("deferred images are decoded only for frames to be processed") {
   CHECK(rec.frames[8].reason == "images not loaded: unreadable");
 }
 
+namespace {
+/// The real-time player on the virtual clock, `queue_size` frames may wait.
+PlayerConfig virtual_clock_config(size_t queue_size) {
+  PlayerConfig config;
+  config.mode = crvios::profile::PlayerMode::Realtime;
+  config.queue_size = queue_size;
+  config.virtual_clock = true;
+  return config;
+}
+}  // namespace
+
 TEST_CASE("real time on the virtual clock: losses follow the monitored CPU's frame time exactly") {
   // Frames every 10 ms, each processed one occupies the estimator 25 ms,
   // one may wait. Arrival a, start s, end e (ms): f0 0/0/25, f1 10/25/50,
@@ -356,10 +367,7 @@ TEST_CASE("real time on the virtual clock: losses follow the monitored CPU's fra
   fakes::Recorder rec;
   fakes::Monitor monitor(1000);
   monitor.board_ns = 25000000;
-  PlayerConfig config;
-  config.mode = crvios::profile::PlayerMode::Realtime;
-  config.queue_size = 1;
-  config.virtual_clock = true;
+  const PlayerConfig config = virtual_clock_config(1);
   Player player(inst.estimator, inst.policies, &monitor, config, &rec);
   fakes::DeferredSource source(40, 10000000, 3);
   const auto stats = player.run(source);
@@ -397,10 +405,7 @@ TEST_CASE("real time on the virtual clock: queue depth, pose latency and what th
   fakes::Recorder rec;
   fakes::Monitor monitor(1000);
   monitor.board_ns = 25000000;
-  PlayerConfig config;
-  config.mode = crvios::profile::PlayerMode::Realtime;
-  config.queue_size = 1;
-  config.virtual_clock = true;
+  PlayerConfig config = virtual_clock_config(1);
   config.frame_rate_hz = 100;
   Player player(inst.estimator, inst.policies, &monitor, config, &rec);
   fakes::DeferredSource source(12, 10000000, 3);

@@ -3,7 +3,8 @@
 # adds the front-end and the ABI glue.
 add_library(msckf_core STATIC
   src/filter.cpp
-  src/estimator_core.cpp)
+  src/estimator_core.cpp
+  src/online_calibration.cpp)
 target_include_directories(msckf_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(msckf_core PUBLIC crvios_estimator_common Eigen3::Eigen)
 set_target_properties(msckf_core PROPERTIES

@@ -63,6 +63,16 @@ std::vector<plugin_host::InstancePolicy> links_of(std::vector<plugin_host::Polic
   return links;
 }
 
+/// The estimator's crvios.calibration_estimate/1, when it has one with a get.
+const crvios_calibration_estimate_ext* calibration_extension(const crvios_estimator* estimator) {
+  if (estimator == nullptr || estimator->get_extension == nullptr) return nullptr;
+  const auto* ext = static_cast<const crvios_calibration_estimate_ext*>(
+      estimator->get_extension(estimator, CRVIOS_EXT_CALIBRATION_ESTIMATE));
+  if (ext == nullptr) return nullptr;
+  const size_t needed = offsetof(crvios_calibration_estimate_ext, get) + sizeof ext->get;
+  return ext->struct_size >= needed && ext->get != nullptr ? ext : nullptr;
+}
+
 std::vector<plugin_host::ChainPolicy*> pointers(std::vector<plugin_host::InstancePolicy>& links) {
   std::vector<plugin_host::ChainPolicy*> out;
   for (auto& l : links) out.push_back(&l);
@@ -84,6 +94,7 @@ Player::Player(plugin_host::EstimatorInstance& estimator, std::vector<plugin_hos
       config_(config),
       observer_(observer) {
   stage_times_ = plugin_host::StageTimes(estimator_.raw());
+  calibration_ext_ = calibration_extension(estimator_.raw());
   if (config_.queue_size == 0) config_.queue_size = 1;
   if (config_.divergence.enabled && config_.divergence.action == profile::DivergenceAction::Reset &&
       !config_.make_estimator)
@@ -480,6 +491,7 @@ class PlayerLoop {
     p_.estimator_ = std::move(fresh);
     link_ = worker_link_of(p_.estimator_);
     p_.stage_times_ = plugin_host::StageTimes(p_.estimator_.raw());
+    p_.calibration_ext_ = calibration_extension(p_.estimator_.raw());
     status_ = CRVIOS_TRACKING_INITIALIZING;
     detector_.restart();
   }
@@ -539,6 +551,11 @@ class PlayerLoop {
       record.stats = frame_stats;
     }
     if (rc >= 0) p_.stage_times_.frame_times(event.t_ns, record.stage_ns);
+    if (rc >= 0 && p_.calibration_ext_ != nullptr) {
+      record.calibration.struct_size = sizeof record.calibration;
+      record.has_calibration = p_.calibration_ext_->get(p_.estimator_.raw(), &record.calibration) == CRVIOS_OK &&
+                               record.calibration.camera_count <= CRVIOS_MAX_CAMERAS;
+    }
     crvios_state state;
     const int32_t src = p_.estimator_.get_state(state);
     if (src == CRVIOS_OK) {

@@ -68,7 +68,7 @@ void LineFile::write_line(const std::string& line) {
 }
 
 RunLog::RunLog(const fs::path& dir)
-    : frames_(dir / "frames.csv"), trajectory_(dir / "trajectory.tum"), log_(dir / "log.txt") {}
+    : frames_(dir / "frames.csv"), trajectory_(dir / "trajectory.tum"), log_(dir / "log.txt"), dir_(dir) {}
 
 void RunLog::on_start(const std::vector<std::string>& logged_params) {
   std::string header;
@@ -113,7 +113,43 @@ std::string RunLog::format_row(const FrameRecord& r) {
   return row;
 }
 
-void RunLog::on_frame(const FrameRecord& record) { frames_.write_line(format_row(record)); }
+void RunLog::on_frame(const FrameRecord& record) {
+  frames_.write_line(format_row(record));
+  if (!record.has_calibration) return;
+  if (!calibration_) {
+    calibration_ = std::make_unique<LineFile>(dir_ / "calibration.csv");
+    calibration_cameras_ = record.calibration.camera_count;
+    calibration_->write_line(calibration_header(calibration_cameras_));
+  }
+  // The columns are fixed by the first row; an instance made later reports the same rig.
+  FrameRecord r = record;
+  r.calibration.camera_count = calibration_cameras_;
+  calibration_->write_line(calibration_row(r));
+}
+
+std::string RunLog::calibration_header(uint32_t camera_count) {
+  std::string header = "t_ns,time_offset_ms,extrinsics_estimated,time_offset_estimated";
+  for (uint32_t k = 0; k < camera_count; ++k)
+    for (const char* c : {"qx", "qy", "qz", "qw", "x", "y", "z"})
+      header += ",cam" + std::to_string(k) + "_" + c;
+  return header;
+}
+
+std::string RunLog::calibration_row(const FrameRecord& record) {
+  const crvios_calibration_estimate& c = record.calibration;
+  std::string row = std::to_string(c.t_ns) + "," + number_text(c.time_offset_ns * 1e-6) + "," +
+                    ((c.estimated & CRVIOS_CALIBRATION_EXTRINSICS) != 0 ? "1" : "0") + "," +
+                    ((c.estimated & CRVIOS_CALIBRATION_TIME_OFFSET) != 0 ? "1" : "0");
+  for (uint32_t k = 0; k < c.camera_count && k < CRVIOS_MAX_CAMERAS; ++k) {
+    Eigen::Matrix3d R;
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 3; ++col) R(r, col) = c.T_i_c[k][4 * r + col];
+    const Eigen::Quaterniond q(R);
+    for (double v : {q.x(), q.y(), q.z(), q.w(), c.T_i_c[k][3], c.T_i_c[k][7], c.T_i_c[k][11]})
+      row += "," + number_text(v);
+  }
+  return row;
+}
 
 void RunLog::on_pose(const crvios_state& state) {
   const Eigen::Vector3d p(state.p_w_i[0], state.p_w_i[1], state.p_w_i[2]);

@@ -7,6 +7,7 @@
 #include "params.h"
 #include "policy.h"
 #include "stage_times.h"
+#include "calibration_estimate.h"
 #include "status.h"
 #include "types.h"
 

@@ -36,6 +36,19 @@ void symmetrize(MatrixXd& P) { P = 0.5 * (P + P.transpose()).eval(); }
 }  // namespace
 
 Filter::Filter(FilterConfig config, StereoRig rig) : config_(config), rig_(std::move(rig)) {
+  const OnlineCalibrationConfig& cal = config_.calibration;
+  Eigen::Index next = kImuDim;
+  if (cal.estimate_time_offset) td_index_ = static_cast<int>(next++);
+  if (cal.estimate_extrinsics) {
+    ext_index_[0] = static_cast<int>(next);
+    next += 6;
+    if (rig_.stereo) {
+      ext_index_[1] = static_cast<int>(next);
+      next += 6;
+    }
+  }
+  clone0_ = next;
+  t_d_ = cal.time_offset_s;
   g_w_ = Vector3d(0.0, 0.0, -config_.gravity);
   Qc_.setZero();
   Qc_.block<3, 3>(0, 0) = std::pow(config_.gyro_noise_density, 2) * Matrix3d::Identity();
@@ -59,7 +72,15 @@ void Filter::initialize(const ImuState& state, const Eigen::Matrix<double, 15, 1
                         const common::ImuMeasurement& last_imu) {
   imu_ = state;
   imu_.q_w_i.normalize();
-  P_ = P_imu;
+  P_ = MatrixXd::Zero(clone0_, clone0_);
+  P_.topLeftCorner<kImuDim, kImuDim>() = P_imu;
+  const OnlineCalibrationConfig& cal = config_.calibration;
+  if (td_index_ >= 0) P_(td_index_, td_index_) = cal.time_offset_std * cal.time_offset_std;
+  for (int index : ext_index_) {
+    if (index < 0) continue;
+    P_.block<3, 3>(index, index) = std::pow(cal.extrinsic_rotation_std, 2) * Matrix3d::Identity();
+    P_.block<3, 3>(index + 3, index + 3) = std::pow(cal.extrinsic_translation_std, 2) * Matrix3d::Identity();
+  }
   symmetrize(P_);
   last_imu_ = last_imu;
   q_null_ = imu_.q_w_i;
@@ -67,6 +88,7 @@ void Filter::initialize(const ImuState& state, const Eigen::Matrix<double, 15, 1
   v_null_ = imu_.v_w_i;
   clones_.clear();
   features_.clear();
+  recent_imu_.clear();
   initialized_ = true;
 }
 
@@ -78,6 +100,10 @@ double Filter::yaw_variance() const {
 
 void Filter::add_imu(const common::ImuMeasurement& m) {
   if (!initialized_) return;
+  if (td_index_ >= 0 || t_d_ != 0.0) {
+    recent_imu_.push_back(m);
+    while (!recent_imu_.empty() && recent_imu_.front().t_ns < m.t_ns - 200'000'000) recent_imu_.pop_front();
+  }
   if (m.t_ns <= imu_.t_ns) {
     last_imu_ = m;
     return;
@@ -157,16 +183,58 @@ void Filter::propagate_step(const common::ImuMeasurement& m0, const common::ImuM
 }
 
 void Filter::augment(uint64_t clone_id, int64_t t_ns) {
-  // The clone is the IMU pose itself, so its Jacobian wrt the state selects
-  // the first six error components.
   const Eigen::Index n = P_.rows();
+  if (td_index_ < 0 && t_d_ == 0.0) {
+    // The clone is the IMU pose itself, so its Jacobian wrt the state selects
+    // the first six error components.
+    MatrixXd P(n + kCloneDim, n + kCloneDim);
+    P.topLeftCorner(n, n) = P_;
+    P.block(n, 0, kCloneDim, n) = P_.topRows(kCloneDim);
+    P.block(0, n, n, kCloneDim) = P_.leftCols(kCloneDim);
+    P.block<kCloneDim, kCloneDim>(n, n) = P_.topLeftCorner<kCloneDim, kCloneDim>();
+    P_.swap(P);
+    clones_.push_back(Clone{clone_id, t_ns, imu_.q_w_i, imu_.p_w_i, q_null_, p_null_});
+    return;
+  }
+  // The image was taken at IMU time t_ns + t_d: the clone is the IMU pose
+  // shifted from the state time by dt, and depends on t_d through dt.
+  const double dt = 1e-9 * static_cast<double>(t_ns - imu_.t_ns) + t_d_;
+  // The rates over the shift, averaged: one sample's noise and vibration in
+  // the t_d column would bias t_d toward zero (errors in the regressor).
+  const int64_t t_image = imu_.t_ns + static_cast<int64_t>(std::llround(dt * 1e9));
+  const auto [gyro, accel] = mean_imu(std::min(t_image, imu_.t_ns), std::max(t_image, imu_.t_ns));
+  const Vector3d w = gyro - imu_.b_g, a = accel - imu_.b_a;
+  const ShiftedPose s = shift_pose(imu_, w, a, g_w_, dt);
+  common::NavState null_state = imu_;
+  null_state.q_w_i = q_null_;
+  null_state.p_w_i = p_null_;
+  null_state.v_w_i = v_null_;
+  const ShiftedPose s_null = shift_pose(null_state, w, a, g_w_, dt);
+  MatrixXd JP = s.J_imu * P_.topRows(kImuDim);  // 6 x n
+  if (td_index_ >= 0) JP += s.J_dt * P_.row(td_index_);
+  Eigen::Matrix<double, 6, 6> JPJ = JP.leftCols(kImuDim) * s.J_imu.transpose();
+  if (td_index_ >= 0) JPJ += JP.col(td_index_) * s.J_dt.transpose();
   MatrixXd P(n + kCloneDim, n + kCloneDim);
   P.topLeftCorner(n, n) = P_;
-  P.block(n, 0, kCloneDim, n) = P_.topRows(kCloneDim);
-  P.block(0, n, n, kCloneDim) = P_.leftCols(kCloneDim);
-  P.block<kCloneDim, kCloneDim>(n, n) = P_.topLeftCorner<kCloneDim, kCloneDim>();
+  P.block(n, 0, kCloneDim, n) = JP;
+  P.block(0, n, n, kCloneDim) = JP.transpose();
+  P.block<kCloneDim, kCloneDim>(n, n) = 0.5 * (JPJ + JPJ.transpose());
   P_.swap(P);
-  clones_.push_back(Clone{clone_id, t_ns, imu_.q_w_i, imu_.p_w_i, q_null_, p_null_});
+  clones_.push_back(Clone{clone_id, t_ns, s.q_w_i, s.p_w_i, s_null.q_w_i, s_null.p_w_i});
+}
+
+std::pair<Vector3d, Vector3d> Filter::mean_imu(int64_t t0_ns, int64_t t1_ns) const {
+  constexpr int64_t kMargin = 10'000'000;
+  Vector3d gyro = Vector3d::Zero(), accel = Vector3d::Zero();
+  int n = 0;
+  for (const common::ImuMeasurement& m : recent_imu_) {
+    if (m.t_ns < t0_ns - kMargin || m.t_ns > t1_ns + kMargin) continue;
+    gyro += m.gyro;
+    accel += m.accel;
+    ++n;
+  }
+  if (n == 0) return {last_imu_.gyro, last_imu_.accel};
+  return {gyro / n, accel / n};
 }
 
 int Filter::clone_slot(uint64_t id) const {
@@ -212,7 +280,8 @@ bool Filter::triangulate(Feature& f, int* iterations) {
 bool Filter::feature_residual(const Feature& f, const std::vector<uint64_t>& clone_ids, FeatureResidual* out) const {
   int rows = 0;
   for (uint64_t cid : clone_ids) rows += (f.obs.at(cid).stereo && rig_.stereo) ? 4 : 2;
-  const int cols = kCloneDim * static_cast<int>(clone_ids.size());
+  const int calib = static_cast<int>(clone0_ - kImuDim);
+  const int cols = calib + kCloneDim * static_cast<int>(clone_ids.size());
   if (rows <= 3) return false;
   MatrixXd Hx = MatrixXd::Zero(rows, cols);
   MatrixXd Hf(rows, 3);
@@ -246,7 +315,10 @@ bool Filter::feature_residual(const Feature& f, const std::vector<uint64_t>& clo
       A.leftCols<3>() = Jp * R_c_i * skew(p_i);
       A.rightCols<3>() = -Jp * R_c_i * R.transpose();
       A -= (A * u) * u.transpose() / u.squaredNorm();
-      Hx.block<2, 6>(row, kCloneDim * static_cast<int>(k)) = A;
+      Hx.block<2, 6>(row, calib + kCloneDim * static_cast<int>(k)) = A;
+      const int ext = ext_index_[cam];
+      if (ext >= 0)
+        Hx.block<2, 6>(row, ext - static_cast<int>(kImuDim)) = Jp * point_jacobian_extrinsics(p_c, R_c_i);
       Hf.block<2, 3>(row, 0) = -A.rightCols<3>();
       r.segment<2>(row) = (cam == 0 ? ob.n0 : ob.n1) - z_hat;
       row += 2;
@@ -260,12 +332,12 @@ bool Filter::feature_residual(const Feature& f, const std::vector<uint64_t>& clo
 
 bool Filter::gate(const FeatureResidual& fr) const {
   const Eigen::Index m = fr.H.rows();
-  const size_t K = fr.clone_slots.size();
-  MatrixXd P_sub(kCloneDim * K, kCloneDim * K);
-  for (size_t a = 0; a < K; ++a)
-    for (size_t b = 0; b < K; ++b)
-      P_sub.block<kCloneDim, kCloneDim>(kCloneDim * a, kCloneDim * b) =
-          P_.block<kCloneDim, kCloneDim>(kImuDim + kCloneDim * fr.clone_slots[a], kImuDim + kCloneDim * fr.clone_slots[b]);
+  std::vector<Eigen::Index> index;
+  index.reserve(static_cast<size_t>(fr.H.cols()));
+  for (Eigen::Index i = kImuDim; i < clone0_; ++i) index.push_back(i);
+  for (int slot : fr.clone_slots)
+    for (int j = 0; j < kCloneDim; ++j) index.push_back(clone0_ + kCloneDim * slot + j);
+  const MatrixXd P_sub = P_(index, index);
   MatrixXd S = fr.H * P_sub * fr.H.transpose();
   S.diagonal().array() += config_.feature_noise * config_.feature_noise;
   const double gamma = fr.r.dot(S.ldlt().solve(fr.r));
@@ -278,7 +350,8 @@ bool Filter::apply_update(const std::vector<FeatureResidual>& residuals, UpdateR
   report->rows = static_cast<int>(m);
   if (m == 0) return false;
   const Eigen::Index n = P_.rows();
-  const Eigen::Index nc = n - kImuDim;  // the residuals touch only the clones
+  const Eigen::Index nc = n - kImuDim;  // the residuals touch only the calibration and the clones
+  const Eigen::Index calib = clone0_ - kImuDim;
   const double var = config_.feature_noise * config_.feature_noise;
   VectorXd dx;
   if (m > nc) {
@@ -293,11 +366,19 @@ bool Filter::apply_update(const std::vector<FeatureResidual>& residuals, UpdateR
       const MatrixXd HtH = fr.H.transpose() * fr.H;
       const VectorXd Htr = fr.H.transpose() * fr.r;
       const size_t K = fr.clone_slots.size();
+      if (calib > 0) {
+        A.topLeftCorner(calib, calib) += HtH.topLeftCorner(calib, calib);
+        b.head(calib) += Htr.head(calib);
+      }
       for (size_t a = 0; a < K; ++a) {
-        const Eigen::Index ra = kCloneDim * fr.clone_slots[a], ha = kCloneDim * static_cast<Eigen::Index>(a);
+        const Eigen::Index ra = calib + kCloneDim * fr.clone_slots[a], ha = calib + kCloneDim * static_cast<Eigen::Index>(a);
         b.segment<kCloneDim>(ra) += Htr.segment<kCloneDim>(ha);
+        if (calib > 0) {
+          A.block(0, ra, calib, kCloneDim) += HtH.block(0, ha, calib, kCloneDim);
+          A.block(ra, 0, kCloneDim, calib) += HtH.block(ha, 0, kCloneDim, calib);
+        }
         for (size_t c = 0; c < K; ++c) {
-          const Eigen::Index rc = kCloneDim * fr.clone_slots[c], hc = kCloneDim * static_cast<Eigen::Index>(c);
+          const Eigen::Index rc = calib + kCloneDim * fr.clone_slots[c], hc = calib + kCloneDim * static_cast<Eigen::Index>(c);
           A.block<kCloneDim, kCloneDim>(ra, rc) += HtH.block<kCloneDim, kCloneDim>(ha, hc);
         }
       }
@@ -314,9 +395,10 @@ bool Filter::apply_update(const std::vector<FeatureResidual>& residuals, UpdateR
     Eigen::Index row = 0;
     for (const FeatureResidual& fr : residuals) {
       const Eigen::Index h = fr.H.rows();
+      if (calib > 0) H.block(row, 0, h, calib) = fr.H.leftCols(calib);
       for (size_t k = 0; k < fr.clone_slots.size(); ++k)
-        H.block(row, kCloneDim * fr.clone_slots[k], h, kCloneDim) =
-            fr.H.block(0, kCloneDim * static_cast<Eigen::Index>(k), h, kCloneDim);
+        H.block(row, calib + kCloneDim * fr.clone_slots[k], h, kCloneDim) =
+            fr.H.block(0, calib + kCloneDim * static_cast<Eigen::Index>(k), h, kCloneDim);
       r.segment(row, h) = fr.r;
       row += h;
     }
@@ -344,12 +426,19 @@ bool Filter::apply_update(const std::vector<FeatureResidual>& residuals, UpdateR
   imu_.v_w_i += dx.segment<3>(kV);
   imu_.b_g += dx.segment<3>(kBg);
   imu_.b_a += dx.segment<3>(kBa);
+  apply_calibration_correction(dx);
   for (size_t k = 0; k < clones_.size(); ++k) {
-    const Eigen::Index o = kImuDim + kCloneDim * static_cast<Eigen::Index>(k);
+    const Eigen::Index o = clone0_ + kCloneDim * static_cast<Eigen::Index>(k);
     clones_[k].q_w_i = (clones_[k].q_w_i * core::exp_quat(dx.segment<3>(o))).normalized();
     clones_[k].p_w_i += dx.segment<3>(o + 3);
   }
   return true;
+}
+
+void Filter::apply_calibration_correction(const VectorXd& dx) {
+  if (td_index_ >= 0) t_d_ += dx(td_index_);
+  if (ext_index_[0] >= 0) rig_.T_i_c0 = correct_extrinsics(rig_.T_i_c0, dx.segment<6>(ext_index_[0]));
+  if (ext_index_[1] >= 0) rig_.T_i_c1 = correct_extrinsics(rig_.T_i_c1, dx.segment<6>(ext_index_[1]));
 }
 
 void Filter::use_lost_features(const std::vector<FeatureMeasurement>& current, std::vector<FeatureResidual>* out,
@@ -443,10 +532,10 @@ void Filter::remove_clones(const std::vector<size_t>& slots) {
   const Eigen::Index n = P_.rows();
   std::vector<Eigen::Index> keep;
   keep.reserve(static_cast<size_t>(n));
-  for (Eigen::Index i = 0; i < kImuDim; ++i) keep.push_back(i);
+  for (Eigen::Index i = 0; i < clone0_; ++i) keep.push_back(i);
   for (size_t k = 0; k < clones_.size(); ++k) {
     if (std::find(slots.begin(), slots.end(), k) != slots.end()) continue;
-    for (int j = 0; j < kCloneDim; ++j) keep.push_back(kImuDim + kCloneDim * static_cast<Eigen::Index>(k) + j);
+    for (int j = 0; j < kCloneDim; ++j) keep.push_back(clone0_ + kCloneDim * static_cast<Eigen::Index>(k) + j);
   }
   MatrixXd P = P_(keep, keep);
   P_.swap(P);

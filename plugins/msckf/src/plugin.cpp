@@ -3,8 +3,10 @@
 #include <crvios/core/time/cpu_clock.hpp>
 #include <crvios/common/plugin/estimator_plugin.hpp>
 #include <crvios/msckf/estimator_core.hpp>
+#include <crvios/calibration_estimate.h>
 #include <crvios/params.h>
 
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -33,6 +35,11 @@ class MsckfPlugin : public crvios::common::plugin::EstimatorPlugin {
     p_chi2_scale_ = declare_param({"filter.chi2_scale", "scale of the 95% chi-square gate", "", 0.1, 100.0, 1.0, false, true});
     p_imu_noise_scale_ = declare_param({"filter.imu_noise_scale", "factor on the calibrated IMU noise densities", "", 0.5, 50.0, 2.0, false, false});
     p_min_track_ = declare_param({"filter.min_track_length", "clones that must see a feature before it is used", "", 2, 10, 3, true, false});
+    p_calib_extrinsics_ = declare_param({"calibration.extrinsics", "estimate each camera's camera-IMU extrinsics online (1) or hold them (0)", "", 0, 1, 1, true, false});
+    p_calib_rotation_std_ = declare_param({"calibration.extrinsic_rotation_std_deg", "prior std of each extrinsic rotation, per axis", "deg", 0.01, 10.0, 0.5, false, false});
+    p_calib_translation_std_ = declare_param({"calibration.extrinsic_translation_std_mm", "prior std of each extrinsic translation, per axis", "mm", 0.1, 100.0, 10.0, false, false});
+    p_calib_time_offset_ = declare_param({"calibration.time_offset", "estimate the camera-IMU time offset t_d online (1) or hold it (0)", "", 0, 1, 1, true, false});
+    p_calib_time_offset_std_ = declare_param({"calibration.time_offset_std_ms", "prior std of t_d", "ms", 0.1, 100.0, 20.0, false, false});
   }
 
   int32_t on_start() override {
@@ -52,6 +59,13 @@ class MsckfPlugin : public crvios::common::plugin::EstimatorPlugin {
     opt.filter.max_iterations = static_cast<int>(param(p_max_iterations_));
     opt.filter.window_size = static_cast<int>(param(p_window_));
     opt.filter.min_track_length = static_cast<int>(param(p_min_track_));
+    crvios::msckf::OnlineCalibrationConfig& cal = opt.filter.calibration;
+    cal.estimate_extrinsics = param(p_calib_extrinsics_) > 0.5;
+    cal.extrinsic_rotation_std = param(p_calib_rotation_std_) * M_PI / 180.0;
+    cal.extrinsic_translation_std = param(p_calib_translation_std_) * 1e-3;
+    cal.estimate_time_offset = param(p_calib_time_offset_) > 0.5;
+    cal.time_offset_std = param(p_calib_time_offset_std_) * 1e-3;
+    cal.time_offset_s = 1e-9 * calibration().cameras[0].time_offset_ns;
     opt.init.gravity = imu.gravity_magnitude;
     core_ = std::make_unique<EstimatorCore>(opt, crvios::msckf::StereoRig{rig().T_i_c0, rig().T_i_c1, rig().stereo()});
     return CRVIOS_OK;
@@ -98,6 +112,20 @@ class MsckfPlugin : public crvios::common::plugin::EstimatorPlugin {
 
   uint32_t tracking_status() const override { return core_->status(); }
 
+  uint32_t calibration_estimated() const override {
+    return (param(p_calib_extrinsics_) > 0.5 ? CRVIOS_CALIBRATION_EXTRINSICS : 0u) |
+           (param(p_calib_time_offset_) > 0.5 ? CRVIOS_CALIBRATION_TIME_OFFSET : 0u);
+  }
+
+  std::optional<CalibrationEstimate> calibration_estimate() const override {
+    if (!core_ || !core_->initialized()) return std::nullopt;
+    CalibrationEstimate c;
+    c.time_offset_s = core_->filter().time_offset_s();
+    c.T_i_c[0] = core_->filter().rig().T_i_c0;
+    c.T_i_c[1] = core_->filter().rig().T_i_c1;
+    return c;
+  }
+
   std::optional<StateEstimate> estimate() const override {
     if (!core_->initialized() || core_->last_frame_ns() < 0) return std::nullopt;
     // The filter's error convention is the ABI's: right perturbation, then dp in w.
@@ -113,6 +141,7 @@ class MsckfPlugin : public crvios::common::plugin::EstimatorPlugin {
   std::vector<crvios::msckf::FeatureMeasurement> features_;
   int64_t prev_frame_ns_ = -1;
   size_t p_max_iterations_, p_window_, p_feature_noise_, p_chi2_scale_, p_imu_noise_scale_, p_min_track_;
+  size_t p_calib_extrinsics_, p_calib_rotation_std_, p_calib_translation_std_, p_calib_time_offset_, p_calib_time_offset_std_;
   crvios::msckf::MsckfStages stage_index_{stages()};  // declares the stages
 };
 

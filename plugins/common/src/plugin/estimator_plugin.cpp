@@ -1,7 +1,10 @@
 #include "crvios/common/plugin/estimator_plugin.hpp"
 
 #include <crvios/common/plugin/config.hpp>
+#include <crvios/calibration_estimate.h>
 #include <crvios/params.h>
+
+#include <cstring>
 
 #include <exception>
 #include <utility>
@@ -62,6 +65,7 @@ int32_t EstimatorPlugin::on_frame(const crvios_frame& frame) {
   crvios_frame_stats stats = blank_frame_stats(frame.t_ns);
   const int32_t status = process(images, stats);
   if (status >= 0) {
+    last_frame_ns_ = frame.t_ns;
     stats_ = stats;
     have_stats_ = true;
   }
@@ -80,6 +84,42 @@ int32_t EstimatorPlugin::on_frame_stats(crvios_frame_stats& out) {
   if (!have_stats_) return CRVIOS_NOT_READY;
   out = stats_;
   return CRVIOS_OK;
+}
+
+struct CalibrationEstimateGlue {
+  static int32_t get(const crvios_estimator* self, crvios_calibration_estimate* out) {
+    auto* e = static_cast<EstimatorPlugin*>(sdk::detail::EstimatorHolder::get(self));
+    if (out == nullptr || out->struct_size == 0) return e->fail("bad calibration estimate buffer");
+    if (!e->started()) return e->fail("calibration estimate before start", CRVIOS_ERR_BAD_STATE);
+    const std::optional<EstimatorPlugin::CalibrationEstimate> c = e->calibration_estimate();
+    if (!c) return CRVIOS_NOT_READY;
+    crvios_calibration_estimate full{};
+    full.struct_size = sizeof full;
+    full.camera_count = e->rig().stereo() ? 2u : 1u;
+    full.estimated = e->calibration_estimated();
+    full.t_ns = e->last_frame_ns_;
+    full.time_offset_ns = c->time_offset_s * 1e9;
+    for (uint32_t k = 0; k < full.camera_count; ++k) {
+      const Eigen::Matrix4d M = c->T_i_c[k].matrix();
+      for (int r = 0; r < 4; ++r)
+        for (int col = 0; col < 4; ++col) full.T_i_c[k][4 * r + col] = M(r, col);
+    }
+    std::memcpy(out, &full, std::min<size_t>(out->struct_size, sizeof full));
+    return CRVIOS_OK;
+  }
+};
+
+const void* EstimatorPlugin::on_extension(const char* extension_id) {
+  static const crvios_calibration_estimate_ext calibration_ext = [] {
+    crvios_calibration_estimate_ext x{};
+    x.struct_size = sizeof x;
+    x.get = &CalibrationEstimateGlue::get;
+    return x;
+  }();
+  if (extension_id != nullptr && calibration_estimated() != 0 &&
+      std::strcmp(extension_id, CRVIOS_EXT_CALIBRATION_ESTIMATE) == 0)
+    return &calibration_ext;
+  return nullptr;
 }
 
 }  // namespace crvios::common::plugin

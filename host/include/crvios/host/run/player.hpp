@@ -109,6 +109,10 @@ struct FrameRecord {
   /// Processed frames of an estimator with crvios.stage_times/1: thread CPU
   /// ns per stage, in the order PlayerObserver::on_stages named; else empty.
   std::vector<int64_t> stage_ns;
+  /// Processed frames of an estimator with crvios.calibration_estimate/1
+  /// that has an estimate: the calibration it holds after the frame.
+  bool has_calibration = false;
+  crvios_calibration_estimate calibration{};
 };
 
 /// The isolated estimator's worker crashed or hung (isolated_estimator.hpp)
@@ -250,6 +254,7 @@ class Player {
   std::vector<std::string> logged_ids_;
   std::vector<size_t> logged_index_;
   plugin_host::StageTimes stage_times_;
+  const crvios_calibration_estimate_ext* calibration_ext_ = nullptr;
 };
 
 }  // namespace crvios::run

@@ -3,6 +3,8 @@
 //   frames.csv      one row per incoming frame (columns: profiles/README.md)
 //   trajectory.tum  "t x y z qx qy qz qw", T_w_i at each processed frame with a valid pose
 //   log.txt         non-fatal events (refused parameter changes, policy errors, dataset skips)
+//   calibration.csv the calibration an estimator refines online, after each
+//                   processed frame (crvios.calibration_estimate/1; only when it has one)
 #pragma once
 
 #include <cstdio>
@@ -62,6 +64,9 @@ class RunLog : public PlayerObserver {
 
   /// The frames.csv row of a record (no newline), for tests.
   static std::string format_row(const FrameRecord& record);
+  /// The calibration.csv header and row of a record with a calibration.
+  static std::string calibration_header(uint32_t camera_count);
+  static std::string calibration_row(const FrameRecord& record);
 
   size_t poses_written() const { return trajectory_.lines(); }
   size_t messages() const { return messages_; }
@@ -70,6 +75,9 @@ class RunLog : public PlayerObserver {
   LineFile frames_;
   LineFile trajectory_;
   LineFile log_;
+  std::filesystem::path dir_;
+  std::unique_ptr<LineFile> calibration_;  ///< made with the first calibration estimate
+  uint32_t calibration_cameras_ = 0;
   size_t messages_ = 0;
   bool header_written_ = false;
 };

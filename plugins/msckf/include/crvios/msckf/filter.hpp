@@ -1,10 +1,13 @@
 // Stereo Multi-State Constraint Kalman Filter (Mourikis & Roumeliotis, ICRA
 // 2007; stereo and observability-constrained after Sun et al., RA-L 2018).
 //
-// State: the IMU state x_I = (q_w_i, p_w_i, v_w_i, b_g, b_a) and a window of
-// clones of the IMU pose (q_w_i, p_w_i) at past frame times. Error state, in
+// State: the IMU state x_I = (q_w_i, p_w_i, v_w_i, b_g, b_a), the online
+// calibration (online_calibration.hpp: t_d, then the extrinsics of cam0 and
+// cam1, each only when estimated) and a window of clones of the IMU pose
+// (q_w_i, p_w_i) at past image times (on the IMU clock). Error state, in
 // this order: IMU [dtheta 0..2, dp 3..5, dv 6..8, db_g 9..11, db_a 12..14],
-// then 6 per clone [dtheta, dp], oldest clone first. Orientation errors are
+// the calibration (1 for t_d, 6 per camera [dphi, dp]), then 6 per clone
+// [dtheta, dp], oldest clone first. Orientation errors are
 // right perturbations in the body frame, R_w_i = R_hat * Exp(dtheta); dp and
 // dv are in w. That is the ABI's pose-covariance convention, so the first
 // 6x6 block is what get_state reports.
@@ -18,17 +21,19 @@
 
 #include <crvios/common/imu/nav_state.hpp>
 #include <crvios/common/imu/propagation.hpp>
+#include <crvios/msckf/online_calibration.hpp>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <unordered_map>
 #include <vector>
 
 namespace crvios::msckf {
 
-/// Camera extrinsics of the rig (fixed, not estimated).
+/// Camera extrinsics of the rig (estimated online when the calibration says so).
 struct StereoRig {
   Eigen::Isometry3d T_i_c0 = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_i_c1 = Eigen::Isometry3d::Identity();
@@ -54,6 +59,7 @@ struct FilterConfig {
   double min_parallax_deg = 0.0;       ///< least angle between a feature's rays; 0 disables
   double prune_angle_rad = 0.2618;     ///< S-MSCKF redundancy test (15 deg)
   double prune_distance_m = 0.4;
+  OnlineCalibrationConfig calibration;  ///< before start
 };
 
 /// One feature seen in the current frame.
@@ -122,6 +128,16 @@ class Filter {
   /// Variance of the yaw error about world z, rad^2 (from the body-frame dtheta).
   double yaw_variance() const;
   int clone_count() const { return static_cast<int>(clones_.size()); }
+  /// The rig with the current extrinsic estimates.
+  const StereoRig& rig() const { return rig_; }
+  /// The current t_d estimate (the configured value when not estimated), s.
+  double time_offset_s() const { return t_d_; }
+  /// Size of the calibration block; its first index is kImuDim.
+  int calibration_dim() const { return static_cast<int>(clone0_ - kImuDim); }
+  /// Index of t_d in the error state, -1 when not estimated.
+  int time_offset_index() const { return td_index_; }
+  /// Index of camera cam's extrinsic block, -1 when not estimated.
+  int extrinsics_index(int cam) const { return ext_index_[cam == 0 ? 0 : 1]; }
   size_t tracked_feature_count() const { return features_.size(); }
 
  private:
@@ -145,13 +161,17 @@ class Filter {
   };
   /// Null-space-projected residual of one feature.
   struct FeatureResidual {
-    Eigen::MatrixXd H;            ///< rows x (6 * clones involved)
+    Eigen::MatrixXd H;            ///< rows x (calibration_dim + 6 * clones involved)
     Eigen::VectorXd r;
     std::vector<int> clone_slots; ///< clone index per 6-column block
   };
 
   void propagate_step(const common::ImuMeasurement& m0, const common::ImuMeasurement& m1);
   void augment(uint64_t clone_id, int64_t t_ns);
+  void apply_calibration_correction(const Eigen::VectorXd& dx);
+  /// Mean raw gyro and accel of the samples over [t0_ns, t1_ns] widened by
+  /// 10 ms each side (the held sample when there are none).
+  std::pair<Eigen::Vector3d, Eigen::Vector3d> mean_imu(int64_t t0_ns, int64_t t1_ns) const;
   bool triangulate(Feature& f, int* iterations);
   bool feature_residual(const Feature& f, const std::vector<uint64_t>& clone_ids, FeatureResidual* out) const;
   bool gate(const FeatureResidual& fr) const;
@@ -167,8 +187,13 @@ class Filter {
   FilterConfig config_;
   StereoRig rig_;
   bool initialized_ = false;
+  Eigen::Index clone0_ = kImuDim;  ///< first clone index (after the calibration block)
+  int td_index_ = -1;
+  int ext_index_[2] = {-1, -1};
+  double t_d_ = 0.0;
   ImuState imu_;
   common::ImuMeasurement last_imu_;
+  std::deque<common::ImuMeasurement> recent_imu_;  ///< the last 0.2 s, for shifted clones
   // Null-space estimates of the IMU state after the latest propagation.
   Eigen::Quaterniond q_null_ = Eigen::Quaterniond::Identity();
   Eigen::Vector3d p_null_ = Eigen::Vector3d::Zero(), v_null_ = Eigen::Vector3d::Zero();

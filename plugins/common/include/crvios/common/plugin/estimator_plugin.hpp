@@ -82,12 +82,25 @@ class EstimatorPlugin : public sdk::Estimator {
   /// CRVIOS_TRACKING_*; INITIALIZING before start.
   virtual uint32_t tracking_status() const = 0;
 
+  /// What the estimator refines online (CRVIOS_CALIBRATION_* flags); 0, the
+  /// default, leaves crvios.calibration_estimate/1 out. Fixed before start.
+  virtual uint32_t calibration_estimated() const { return 0; }
+  /// The calibration held now, none before initialization.
+  struct CalibrationEstimate {
+    double time_offset_s = 0.0;
+    Eigen::Isometry3d T_i_c[2] = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};
+  };
+  virtual std::optional<CalibrationEstimate> calibration_estimate() const { return std::nullopt; }
+  const void* on_extension(const char* extension_id) override;
+
  private:
   PluginSetup setup_;
   nlohmann::json config_;
   Rig rig_;
   crvios_frame_stats stats_{};
   bool have_stats_ = false;
+  int64_t last_frame_ns_ = -1;
+  friend struct CalibrationEstimateGlue;
 };
 
 }  // namespace crvios::common::plugin

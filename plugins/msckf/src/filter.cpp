@@ -225,10 +225,17 @@ void Filter::augment(uint64_t clone_id, int64_t t_ns) {
 
 std::pair<Vector3d, Vector3d> Filter::mean_imu(int64_t t0_ns, int64_t t1_ns) const {
   constexpr int64_t kMargin = 10'000'000;
+  int64_t lo = t0_ns - kMargin, hi = t1_ns + kMargin;
+  // No samples after the state yet (an image later than its stamp): the
+  // window reaches as far back instead, so that it averages as many samples.
+  if (hi > imu_.t_ns) {
+    lo -= hi - imu_.t_ns;
+    hi = imu_.t_ns;
+  }
   Vector3d gyro = Vector3d::Zero(), accel = Vector3d::Zero();
   int n = 0;
   for (const common::ImuMeasurement& m : recent_imu_) {
-    if (m.t_ns < t0_ns - kMargin || m.t_ns > t1_ns + kMargin) continue;
+    if (m.t_ns < lo || m.t_ns > hi) continue;
     gyro += m.gyro;
     accel += m.accel;
     ++n;

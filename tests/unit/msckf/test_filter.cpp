@@ -31,6 +31,7 @@ struct RunOptions {
   double blackout_start = -1.0, blackout_end = -1.0;
   double outlier_fraction = 0.0;
   double change_iterations_at = -1.0;  ///< sets backend max_iterations to 2 from this time
+  bool online_calibration = false;  ///< extrinsics and t_d in the state
   uint32_t seed = 1;
 };
 
@@ -58,6 +59,8 @@ RunResult run(const RunOptions& o) {
   opt.filter.focal_px = 458.0;
   opt.initial.yaw_std = o.yaw_std;
   opt.initial.position_std = o.position_std;
+  opt.filter.calibration.estimate_extrinsics = o.online_calibration;
+  opt.filter.calibration.estimate_time_offset = o.online_calibration;
   EstimatorCore core(opt, msckf_test::euroc_rig());
   std::mt19937 rng(o.seed + 11);
   std::uniform_real_distribution<double> U(0.0, 1.0);
@@ -175,18 +178,23 @@ TEST_CASE("msckf: noisy IMU and 1 px features: accuracy and NEES") {
 }
 
 TEST_CASE("msckf: global yaw and position are unobservable: their prior variance is never reduced") {
-  RunOptions o;
-  o.duration = 15.0;
-  o.yaw_std = 0.05;
-  o.position_std = 0.1;
-  const RunResult r = run(o);
-  CHECK(r.finite);
-  MESSAGE("priors 0.05 rad yaw, 0.1 m position: min yaw std " << r.min_yaw_std << " rad, min position std "
-                                                               << r.min_pos_std << " m");
-  // With the observability constraint no update carries information along
-  // the four unobservable directions (a plain EKF would shrink both).
-  CHECK(r.min_yaw_std > 0.98 * 0.05);
-  CHECK(r.min_pos_std > 0.98 * 0.1);
+  // The calibration block and the shifted clones keep the constraint too.
+  for (bool online_calibration : {false, true}) {
+    CAPTURE(online_calibration);
+    RunOptions o;
+    o.duration = 15.0;
+    o.yaw_std = 0.05;
+    o.position_std = 0.1;
+    o.online_calibration = online_calibration;
+    const RunResult r = run(o);
+    CHECK(r.finite);
+    MESSAGE("priors 0.05 rad yaw, 0.1 m position: min yaw std " << r.min_yaw_std << " rad, min position std "
+                                                                 << r.min_pos_std << " m");
+    // With the observability constraint no update carries information along
+    // the four unobservable directions (a plain EKF would shrink both).
+    CHECK(r.min_yaw_std > 0.98 * 0.05);
+    CHECK(r.min_pos_std > 0.98 * 0.1);
+  }
 }
 
 TEST_CASE("msckf: a stretch without features degrades to IMU propagation and recovers") {

@@ -170,7 +170,8 @@ class Filter {
   void augment(uint64_t clone_id, int64_t t_ns);
   void apply_calibration_correction(const Eigen::VectorXd& dx);
   /// Mean raw gyro and accel of the samples over [t0_ns, t1_ns] widened by
-  /// 10 ms each side (the held sample when there are none).
+  /// 10 ms each side, the part after the state time moved before the window
+  /// (the held sample when there are none).
   std::pair<Eigen::Vector3d, Eigen::Vector3d> mean_imu(int64_t t0_ns, int64_t t1_ns) const;
   bool triangulate(Feature& f, int* iterations);
   bool feature_residual(const Feature& f, const std::vector<uint64_t>& clone_ids, FeatureResidual* out) const;

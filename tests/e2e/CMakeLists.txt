@@ -10,7 +10,7 @@ endforeach()
 
 # `crvios sim`, `crvios eval` and `crvios run` on real data through the
 # command line (issue 3); the same skip rules.
-foreach(case micro_clean sim_gt eval_evo plot)
+foreach(case micro_clean sim_gt eval_evo plot peer_compare)
   add_test(NAME e2e.sim_eval.${case}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e_sim_eval.py ${case} $<TARGET_FILE:crvios>
             ${PROJECT_SOURCE_DIR} ${CRVIOS_SHARED_DATA_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sim_eval_${case})

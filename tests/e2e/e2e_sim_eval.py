@@ -168,7 +168,48 @@ def case_plot(env):
     check(os.path.getsize(png) > 20000, "the PNG has content (%d bytes)" % os.path.getsize(png))
 
 
-CASES = {"micro_clean": case_micro_clean, "sim_gt": case_sim_gt, "eval_evo": case_eval_evo, "plot": case_plot}
+def case_peer_compare(env):
+    """scripts/peer_compare.py runs msckf and a stand-in peer (ground truth
+    at the cam0 stamps, 2.5 ms a frame) on the real V1_01_micro and prints
+    one table; a failing peer and a template without {traj} are refused."""
+    gt = os.path.join(env.euroc, "groundtruth", "V1_01_easy.tum")
+    env.need(os.path.join(env.micro, "mav0"), gt)
+    script = os.path.join(env.source, "scripts", "peer_compare.py")
+    fake = os.path.join(env.source, "tests", "e2e", "fake_peer.py")
+    profile = os.path.join(env.source, "profiles", "msckf.json")
+    out = os.path.join(env.work, "compare")
+
+    def compare(peer, *extra):
+        cmd = ["/usr/bin/python3", script, "--crvios", env.crvios, "--profile", profile, "--peer", peer,
+               "--peer-name", "fake", "--out", out, "--groundtruth", gt, *extra, env.micro]
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        print("$ " + " ".join(cmd) + "\n-> exit %d\nstdout: %s\nstderr: %s" % (p.returncode, p.stdout, p.stderr))
+        return p
+
+    p = compare(f"/usr/bin/python3 {fake} {{dataset}} {{traj}} {{frames}} {gt}", "--json")
+    check(p.returncode == 0, "peer_compare exits 0")
+    row = next(line for line in p.stdout.splitlines() if line.startswith("| V1_01_micro "))
+    check("| fake ATE (m) |" in p.stdout, "the table names the peer")
+    with open(os.path.join(out, "peer_compare.json")) as f:
+        r = json.load(f)["rows"][0]
+    check(r["peer_ate_m"] is not None and r["peer_ate_m"] < 1e-3, "the peer's ground-truth trajectory scores ~0 after posyaw (%s)" % r["peer_ate_m"])
+    with open(os.path.join(out, "V1_01_micro", "peer.tum")) as f:
+        written = sum(1 for _ in f)
+    check(abs(r["peer_cpu_mean_ms"] - 2.5) < 1e-9 and r["peer_frames"] == written - 1 and written > 50,
+          "the peer's initialized frames and CPU read (%d of %d frames)" % (r["peer_frames"], written))
+    check(r["crvios_frames"] >= 90 and r["crvios_cpu_mean_ms"] > 0, "crvios's processed frames and CPU read")
+    check(abs(r["cpu_ratio_mean"] - r["crvios_cpu_mean_ms"] / 2.5) < 1e-9, "the CPU ratio is crvios's mean over the peer's")
+    check(r["crvios_ate_m"] is not None and r["crvios_ate_m"] < 0.05, "msckf at rest on the micro clip (%s m)" % r["crvios_ate_m"])
+    check(row.count("|") == 7, "one table row per dataset")
+
+    p = compare(f"/usr/bin/python3 {fake} {{dataset}} {{traj}} {{frames}} {gt} --exit 3")
+    check(p.returncode == 2 and "fake on" in p.stderr and "exited 3" in p.stderr and "peer.log" in p.stderr,
+          "a failing peer is named, with its exit code and log")
+    p = compare(f"/usr/bin/python3 {fake} {{dataset}} {{frames}} {gt}")
+    check(p.returncode == 2 and "{traj}" in p.stderr, "a template without {traj} is refused")
+
+
+CASES = {"micro_clean": case_micro_clean, "peer_compare": case_peer_compare, "sim_gt": case_sim_gt, "eval_evo": case_eval_evo, "plot": case_plot}
 
 if __name__ == "__main__":
     CASES[sys.argv[1]](Env(sys.argv))

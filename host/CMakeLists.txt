@@ -59,7 +59,8 @@ crvios_warnings(crvios)
 
 # The child process of estimator isolation "process" (run/isolated_estimator.hpp);
 # the host finds it next to its own executable.
-add_executable(crvios-estimator-worker worker/estimator_worker.cpp src/run/worker_channel.cpp)
+add_executable(crvios-estimator-worker worker/estimator_worker.cpp src/run/worker_channel.cpp
+  src/run/fault_injection.cpp)
 target_include_directories(crvios-estimator-worker PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(crvios-estimator-worker PRIVATE crvios_host_plugin_host)
 crvios_warnings(crvios-estimator-worker)

@@ -3,7 +3,12 @@
 // and serves the host's calls on descriptor 3, one at a time, reading the
 // frames' images from the shared memory on descriptor 4; it ends when the
 // host says so or closes the socket. Started only by the host.
+//
+// Tests only: CRVIOS_FAULT_INJECT (crvios/host/run/fault_injection.hpp) makes it crash
+// or hang in the add_frame of given frame indices.
 #include <malloc.h>
+#include <signal.h>
+#include <sys/resource.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -14,10 +19,12 @@
 #include <exception>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "crvios/host/plugin_host/instances.hpp"
 #include "crvios/host/plugin_host/plugin_library.hpp"
+#include "crvios/host/run/fault_injection.hpp"
 #include "run/worker_protocol.hpp"
 
 namespace {
@@ -34,7 +41,7 @@ int64_t cpu_ns(clockid_t clock) {
 
 class Server {
  public:
-  Server() : channel_(w::kSocketFd) {}
+  explicit Server(std::vector<crvios::run::InjectedFault> faults) : channel_(w::kSocketFd), faults_(std::move(faults)) {}
 
   /// Serves until Quit or a closed socket; the exit status.
   int run() {
@@ -145,6 +152,13 @@ class Server {
         return CRVIOS_OK;
       }
       case w::Op::HasStageTimes: return stage_times() != nullptr ? 1 : 0;
+      case w::Op::HasWarmStart: return warm_start() != nullptr ? 1 : 0;
+      case w::Op::WarmStart: {
+        crvios_warm_state state{};
+        in.get_bytes(&state, sizeof state);
+        if (warm_start() == nullptr) return CRVIOS_ERR_UNSUPPORTED;
+        return warm_start()->warm_start(e, &state);
+      }
       case w::Op::StageCount: return stage_times() != nullptr ? static_cast<int32_t>(stage_times()->stage_count(e)) : 0;
       case w::Op::StageInfo: {
         const auto index = in.get<uint32_t>();
@@ -191,6 +205,26 @@ class Server {
     return static_cast<const crvios_stage_times_ext*>(ext);
   }
 
+  const crvios_warm_start_ext* warm_start() const {
+    return static_cast<const crvios_warm_start_ext*>(estimator_.get_extension(CRVIOS_EXT_WARM_START));
+  }
+
+  /// The injected fault of this frame, if any: the crash is a real one (the
+  /// default SIGSEGV action, no core file), the hang a sleep the host's call
+  /// timeout ends.
+  void inject_fault(uint64_t frame_index) const {
+    for (const crvios::run::InjectedFault& f : faults_) {
+      if (f.frame_index != frame_index) continue;
+      if (f.kind == crvios::run::InjectedFault::Kind::Crash) {
+        const rlimit no_core{0, 0};
+        setrlimit(RLIMIT_CORE, &no_core);
+        signal(SIGSEGV, SIG_DFL);
+        raise(SIGSEGV);
+      }
+      for (;;) pause();
+    }
+  }
+
   bool map_shared(uint64_t bytes) {
     if (bytes <= mapped_size_) return true;
     void* p = mmap(nullptr, bytes, PROT_READ, MAP_SHARED, w::kSharedMemoryFd, 0);
@@ -222,6 +256,7 @@ class Server {
                                                                     : nullptr;
     }
     if (!in.ok()) return CRVIOS_ERR_INVALID_ARGUMENT;
+    inject_fault(header.frame_index);
     crvios_frame f{};
     f.struct_size = sizeof f;
     f.image_count = header.image_count;
@@ -249,6 +284,7 @@ class Server {
   }
 
   w::Channel channel_;
+  std::vector<crvios::run::InjectedFault> faults_;
   std::shared_ptr<PluginLibrary> library_;
   EstimatorInstance estimator_;  // after library_: destroyed first
   void* mapped_ = nullptr;
@@ -276,6 +312,14 @@ int main(int argc, char** argv) {
   // frame, as the host's estimator thread's arena does in-process.
   mallopt(M_MMAP_THRESHOLD, 64 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
-  Server server;
+  std::vector<crvios::run::InjectedFault> faults;
+  try {
+    faults = crvios::run::faults_from_environment();
+  } catch (const std::exception& e) {
+    // The host checked it before starting this process; say so all the same.
+    std::fprintf(stderr, "crvios-estimator-worker: %s\n", e.what());
+    return 2;
+  }
+  Server server(std::move(faults));
   return server.run();
 }

@@ -32,7 +32,8 @@ const std::vector<std::string> kTopKeys = {"$schema", "name",          "descript
                                            "resources", "player",     "dataset",     "plugin_dirs", "output",
                                            "divergence"};
 const std::vector<std::string> kPluginKeys = {"plugin", "params", "config"};
-const std::vector<std::string> kEstimatorKeys = {"plugin", "params", "config", "isolation", "isolation_timeout_s"};
+const std::vector<std::string> kEstimatorKeys = {"plugin",    "params",              "config",
+                                                 "isolation", "isolation_timeout_s", "warm_restart"};
 const std::vector<std::string> kPlayerKeys = {"mode", "rate", "queue_size", "clock"};
 const std::vector<std::string> kDatasetKeys = {"cameras", "topics"};
 const std::vector<std::string> kTopicKeys = {"cam0", "cam1", "imu", "groundtruth"};
@@ -92,6 +93,7 @@ void parse_isolation(Checker& check, const json& j, IsolationSettings& out) {
   if (auto mode = check.choice(j, path, "isolation", {"in_process", "process"}))
     out.mode = *mode == "process" ? Isolation::Process : Isolation::InProcess;
   if (auto t = check.number(j, path, "isolation_timeout_s", 0.0, 3600.0, /*min_exclusive=*/true)) out.timeout_s = *t;
+  if (auto warm = check.boolean(j, path, "warm_restart")) out.warm_restart = *warm;
 }
 
 void parse_player(Checker& check, const json& j, PlayerSettings& out) {
@@ -218,6 +220,7 @@ json Profile::resolved() const {
   out["estimator"] = plugin_json(estimator);
   out["estimator"]["isolation"] = isolation.mode == Isolation::Process ? "process" : "in_process";
   out["estimator"]["isolation_timeout_s"] = isolation.timeout_s;
+  out["estimator"]["warm_restart"] = isolation.warm_restart;
   out["policies"] = json::array();
   for (const auto& policy : policies) out["policies"].push_back(plugin_json(policy));
   out["resources"] = source.is_object() && source.contains("resources") ? source.at("resources") : json::object();

@@ -20,6 +20,7 @@
 #include <utility>
 
 #include "crvios/host/error.hpp"
+#include "crvios/host/run/fault_injection.hpp"
 #include "run/worker_protocol.hpp"
 
 extern char** environ;
@@ -55,6 +56,8 @@ const char* op_name(Op op) {
     case Op::StageLastFrame: return "last_frame";
     case Op::Quit: return "destroy";
     case Op::Sync: return "add_imu";
+    case Op::HasWarmStart: return "get_extension";
+    case Op::WarmStart: return "warm_start";
   }
   return "?";
 }
@@ -94,6 +97,10 @@ class WorkerProxy final : public WorkerLink {
     stage_ext_.stage_count = &stage_count;
     stage_ext_.stage_info = &stage_info;
     stage_ext_.last_frame = &stage_last_frame;
+    warm_ext_.struct_size = sizeof warm_ext_;
+    warm_ext_.warm_start = &warm_start;
+    // A bad fault spec is the user's error, said before any worker starts.
+    (void)faults_from_environment();
     spawn();
   }
   ~WorkerProxy() override { end_worker(); }
@@ -108,6 +115,7 @@ class WorkerProxy final : public WorkerLink {
   int64_t last_frame_cpu_ns() const override { return last_frame_cpu_ns_; }
   int64_t worker_cpu_ns() const override { return worker_cpu_ns_; }
   int pid() const override { return static_cast<int>(pid_); }
+  void next_frame_index(uint64_t frame_index) const override { next_frame_index_ = frame_index; }
   std::vector<ImuRefusal> take_imu_refusals() const override { return std::exchange(imu_refusals_, {}); }
   void adopt_affinity() const override {
     cpu_set_t set;
@@ -341,6 +349,7 @@ class WorkerProxy final : public WorkerLink {
     header.t_ns = f->t_ns;
     header.image_count = f->image_count;
     header.shared_bytes = shm_size_;
+    header.frame_index = next_frame_index_;
     Writer w;
     w.put(header);
     for (const auto& image : images) w.put(image);
@@ -445,11 +454,24 @@ class WorkerProxy final : public WorkerLink {
   }
   static const void* get_extension(const crvios_estimator* e, const char* id) {
     WorkerProxy* p = self(e);
-    // Only crvios.stage_times/1 crosses the process boundary; an extension
-    // made of other calls would need forwarding of its own.
+    // Only crvios.stage_times/1 and crvios.warm_start/1 cross the process
+    // boundary; an extension made of other calls would need forwarding of its own.
+    if (id != nullptr && std::strcmp(id, CRVIOS_EXT_WARM_START) == 0) {
+      if (p->has_warm_start_ < 0) p->has_warm_start_ = p->call(Op::HasWarmStart, Writer()) == 1 ? 1 : 0;
+      return p->has_warm_start_ == 1 ? &p->warm_ext_ : nullptr;
+    }
     if (id == nullptr || std::strcmp(id, CRVIOS_EXT_STAGE_TIMES) != 0) return nullptr;
     if (p->has_stage_times_ < 0) p->has_stage_times_ = p->call(Op::HasStageTimes, Writer()) == 1 ? 1 : 0;
     return p->has_stage_times_ == 1 ? &p->stage_ext_ : nullptr;
+  }
+  static int32_t warm_start(const crvios_estimator* e, const crvios_warm_state* state) {
+    if (state == nullptr || state->struct_size == 0) return CRVIOS_ERR_INVALID_ARGUMENT;
+    // As the caller filled it: a short struct reaches the plugin short.
+    crvios_warm_state full{};
+    std::memcpy(static_cast<void*>(&full), state, std::min<size_t>(state->struct_size, sizeof full));
+    Writer w;
+    w.put(full);
+    return self(e)->call(Op::WarmStart, w);
   }
   static uint32_t stage_count(const crvios_estimator* e) { return self(e)->count(Op::StageCount); }
   static int32_t stage_info(const crvios_estimator* e, uint32_t index, crvios_stage_info* out) {
@@ -481,6 +503,9 @@ class WorkerProxy final : public WorkerLink {
   crvios_estimator vtable_{};
   crvios_stage_times_ext stage_ext_{};
   int has_stage_times_ = -1;  ///< not asked yet
+  crvios_warm_start_ext warm_ext_{};
+  int has_warm_start_ = -1;  ///< not asked yet
+  mutable uint64_t next_frame_index_ = 0;  ///< sent with the next add_frame (fault injection)
   pid_t pid_ = -1;
   Channel channel_;
   int shm_fd_ = -1;

@@ -8,6 +8,7 @@
 #include <exception>
 #include <optional>
 #include <thread>
+#include <utility>
 
 #include "crvios/host/error.hpp"
 #include "crvios/host/plugin_host/policy_chain.hpp"
@@ -66,6 +67,35 @@ std::vector<plugin_host::InstancePolicy> links_of(std::vector<plugin_host::Polic
 std::vector<plugin_host::ChainPolicy*> pointers(std::vector<plugin_host::InstancePolicy>& links) {
   std::vector<plugin_host::ChainPolicy*> out;
   for (auto& l : links) out.push_back(&l);
+  return out;
+}
+
+/// The warm-start state (warm_start.h) of an output state: its pose,
+/// velocity and biases, and its 15x15 covariance when it has one.
+crvios_warm_state warm_state_of(const crvios_state& state) {
+  crvios_warm_state out{};
+  out.struct_size = sizeof out;
+  out.t_ns = state.t_ns;
+  std::copy(state.p_w_i, state.p_w_i + 3, out.p_w_i);
+  const double n = std::sqrt(state.q_w_i[0] * state.q_w_i[0] + state.q_w_i[1] * state.q_w_i[1] +
+                             state.q_w_i[2] * state.q_w_i[2] + state.q_w_i[3] * state.q_w_i[3]);
+  for (int k = 0; k < 4; ++k) out.q_w_i[k] = state.q_w_i[k] / n;
+  const bool v = (state.flags & CRVIOS_STATE_VELOCITY_VALID) != 0;
+  const bool b = (state.flags & CRVIOS_STATE_BIASES_VALID) != 0;
+  for (int k = 0; k < 3; ++k) {
+    out.v_w_i[k] = v ? state.v_w_i[k] : 0.0;
+    out.bias_gyro[k] = b ? state.bias_gyro[k] : 0.0;
+    out.bias_accel[k] = b ? state.bias_accel[k] : 0.0;
+  }
+  if ((state.flags & CRVIOS_STATE_NAV_COVARIANCE_VALID) != 0) {
+    std::copy(state.covariance_nav, state.covariance_nav + 225, out.covariance);
+    // Symmetric to the bit, as warm_start.h asks of it.
+    for (int r = 0; r < 15; ++r)
+      for (int c = r + 1; c < 15; ++c)
+        out.covariance[15 * r + c] = out.covariance[15 * c + r] =
+            0.5 * (out.covariance[15 * r + c] + out.covariance[15 * c + r]);
+    out.flags |= CRVIOS_WARM_START_COVARIANCE_VALID;
+  }
   return out;
 }
 
@@ -262,6 +292,14 @@ class PlayerLoop {
 
   void imu(const crvios_imu_sample& sample) {
     ++stats_.imu_samples;
+    if (last_good_) {
+      imu_since_good_.push_back(sample);
+      // A state this old is no start any more (kWarmStateMaxAge_s): forget it.
+      if (sample.t_ns - last_good_->t_ns > static_cast<int64_t>(kWarmStateMaxAge_s * 1e9)) {
+        last_good_.reset();
+        imu_since_good_.clear();
+      }
+    }
     const int32_t rc = p_.estimator_.add_imu(sample);
     if (rc < 0) imu_refused(sample.t_ns, 1, estimator_failure(rc));
     p_.chain_.add_imu(sample);
@@ -358,6 +396,8 @@ class PlayerLoop {
       ++stats_.frames_failed;
     } else {
       pose_output_ = false;
+      if (link_ != nullptr) link_->next_frame_index(event.frame_index);
+      record.restart = std::exchange(restart_kind_, std::string());
       cpu_ns = process(event, record);
       fate = record.outcome == FrameOutcome::Processed ? FrameFate::Processed : FrameFate::Refused;
       if (arrival_.realtime) timed(event.t_ns, record);
@@ -414,6 +454,7 @@ class PlayerLoop {
     if (p_.observer_ != nullptr) p_.observer_->on_divergence(event, reset ? "reset" : "stop");
     if (reset) {
       replace_estimator();
+      stats_.divergences.back().restart = restart_kind_;
       ++stats_.estimator_resets;
     } else {
       stats_.stopped_diverged = true;
@@ -441,6 +482,7 @@ class PlayerLoop {
             std::to_string(stats_.estimator_restarts.size()) + ")");
     if (p_.observer_ != nullptr) p_.observer_->on_estimator_restart(restart);
     replace_estimator();
+    stats_.estimator_restarts.back().start = restart_kind_;
   }
 
   /// The first frame after a restart: processed by the new instance, or one more lost.
@@ -477,11 +519,42 @@ class PlayerLoop {
     if (rc < 0)
       throw PluginError("reset: the fresh estimator " + fresh.plugin_id() + " refused to start (" + status_name(rc) +
                         "): " + fresh.last_error());
+    restart_kind_ = warm_start(fresh) ? "warm" : "cold";
+    ++(restart_kind_ == "warm" ? stats_.warm_starts : stats_.cold_starts);
     p_.estimator_ = std::move(fresh);
     link_ = worker_link_of(p_.estimator_);
     p_.stage_times_ = plugin_host::StageTimes(p_.estimator_.raw());
     status_ = CRVIOS_TRACKING_INITIALIZING;
     detector_.restart();
+  }
+
+  /// Starts `fresh` (started, no data yet) from the last good state and
+  /// gives it the IMU samples since; false (a cold start) when that is off,
+  /// there is no such state, the estimator lacks crvios.warm_start/1 or
+  /// refuses the state.
+  bool warm_start(plugin_host::EstimatorInstance& fresh) {
+    if (!p_.config_.warm_restart || !last_good_) return false;
+    const auto* ext = static_cast<const crvios_warm_start_ext*>(fresh.get_extension(CRVIOS_EXT_WARM_START));
+    if (ext == nullptr || ext->struct_size < sizeof *ext || ext->warm_start == nullptr) return false;
+    const crvios_warm_state state = warm_state_of(*last_good_);
+    const int32_t rc = ext->warm_start(fresh.raw(), &state);
+    if (rc != CRVIOS_OK) {
+      message("restart: " + fresh.plugin_id() + " refused the warm start at t_ns=" + std::to_string(state.t_ns) + " (" +
+              status_name(rc) + "): " + fresh.last_error() + "; it starts cold");
+      return false;
+    }
+    for (const crvios_imu_sample& sample : imu_since_good_) {
+      const int32_t imu_rc = fresh.add_imu(sample);
+      if (imu_rc < 0) imu_refused(sample.t_ns, 1, "(" + status_name(imu_rc) + "): " + fresh.last_error());
+    }
+    return true;
+  }
+
+  /// After a good state at t_ns: the samples a warm start from it needs are
+  /// the last one at or before t_ns and those after.
+  void good_state(const crvios_state& state) {
+    last_good_ = state;
+    while (imu_since_good_.size() >= 2 && imu_since_good_[1].t_ns <= state.t_ns) imu_since_good_.pop_front();
   }
 
   /// Gives the frame to the estimator; fills the record's outcome, CPU time,
@@ -547,6 +620,7 @@ class PlayerLoop {
       if (rc >= 0) divergence_ = detector_.check(state, event.t_ns, event.frame_index);
       if (rc >= 0 && !divergence_ && (state.flags & CRVIOS_STATE_POSE_VALID) != 0) {
         pose_output_ = true;
+        if (state.status == CRVIOS_TRACKING_OK || state.status == CRVIOS_TRACKING_DEGRADED) good_state(state);
         if (p_.observer_ != nullptr) p_.observer_->on_pose(state);
       }
       // An estimator that (re)initializes starts a world frame of its own:
@@ -596,6 +670,12 @@ class PlayerLoop {
   int64_t last_frame_busy_ns_ = -1;
   int64_t frame_wall_ns_ = 0;  ///< wall time of the last add_frame (an emulated board's wait included)
   std::optional<int64_t> last_pose_t_ns_;
+  /// The last state output with a pose while tracking (ok or degraded), not
+  /// diverged: where a warm restart starts; the IMU samples from the last
+  /// one at or before its time on.
+  std::optional<crvios_state> last_good_;
+  std::deque<crvios_imu_sample> imu_since_good_;
+  std::string restart_kind_;  ///< of the replacement not given a frame yet: "warm", "cold"
 };
 
 PlayerStats Player::run(SensorSource& source) {

@@ -31,6 +31,7 @@ PlayerConfig make_player_config(const profile::Profile& profile, double frame_ra
   config.frame_rate_hz = frame_rate_hz;
   config.virtual_clock = plays_virtual_clock(profile);
   config.divergence = profile.divergence;
+  config.warm_restart = profile.isolation.warm_restart;
   config.make_estimator = [&profile, &registry, &calibration] {
     return create_profile_estimator(profile, registry, calibration);
   };

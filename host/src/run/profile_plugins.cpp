@@ -4,6 +4,7 @@
 
 #include "crvios/host/error.hpp"
 #include "crvios/host/profile/param_check.hpp"
+#include "crvios/host/run/fault_injection.hpp"
 #include "crvios/host/run/isolated_estimator.hpp"
 
 namespace crvios::run {
@@ -94,8 +95,13 @@ void check_and_set(Instance& instance, const PluginSection& section, const std::
 /// (estimator.isolation), its parameters not set yet.
 plugin_host::EstimatorInstance create_estimator(const profile::Profile& profile, plugin_host::PluginRegistry& registry,
                                                 const crvios_calibration& calibration) {
-  if (profile.isolation.mode == profile::Isolation::InProcess)
+  if (profile.isolation.mode == profile::Isolation::InProcess) {
+    // The faults are the worker's: in-process they would silently not happen.
+    if (!faults_from_environment().empty())
+      throw InputError(std::string(kFaultInjectEnv) +
+                       " is set, but fault injection needs estimator.isolation \"process\" (the worker injects them)");
     return registry.create_estimator(profile.estimator.plugin, profile.estimator.config_json, calibration);
+  }
   const plugin_host::PluginInfo* info = registry.find(profile.estimator.plugin);
   if (info == nullptr || info->kind != CRVIOS_KIND_ESTIMATOR)
     throw PluginError("no estimator plugin '" + profile.estimator.plugin + "' found");

@@ -38,7 +38,9 @@ fs::path default_run_dir(const std::string& profile_name) {
 namespace {
 
 json divergence_json(const DivergenceEvent& e) {
-  return json{{"t_ns", e.t_ns}, {"frame_index", e.frame_index}, {"criterion", e.criterion}, {"reason", e.reason}};
+  json out{{"t_ns", e.t_ns}, {"frame_index", e.frame_index}, {"criterion", e.criterion}, {"reason", e.reason}};
+  if (!e.restart.empty()) out["restart"] = e.restart;
+  return out;
 }
 
 /// Real time: the output poses' latencies (ms) and the longest gap between poses.
@@ -61,7 +63,8 @@ json restart_json(const EstimatorRestart& r) {
               {"reason", r.reason},
               {"detail", r.detail},
               {"recovery_seconds", r.recovery_seconds >= 0 ? json(r.recovery_seconds) : json(nullptr)},
-              {"frames_lost", r.frames_lost}};
+              {"frames_lost", r.frames_lost},
+              {"start", r.start}};
 }
 
 /// Counts, progress and the periodic partial summary, around the run log.
@@ -307,6 +310,10 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["divergence_count"] = s.divergences.size();
   summary["estimator_resets"] = s.estimator_resets;
   summary["estimator_restarts"] = s.estimator_restarts.size();
+  // Restarts and divergence resets together, by how the new instance started.
+  summary["warm_starts"] = s.warm_starts;
+  summary["cold_starts"] = s.cold_starts;
+  summary["warm_restart"] = profile.isolation.warm_restart;
   summary["estimator_restart_events"] = json::array();
   for (size_t i = 0; i < s.estimator_restarts.size() && i < 100; ++i)
     summary["estimator_restart_events"].push_back(restart_json(s.estimator_restarts[i]));

@@ -35,7 +35,7 @@ const std::vector<std::string>& frame_log_leading_columns() {
 
 const std::vector<std::string>& frame_log_trailing_columns() {
   static const std::vector<std::string> columns = {"changes",     "chi",        "process_usage", "stress_active",
-                                                   "queue_depth", "latency_ns", "diagnostics"};
+                                                   "queue_depth", "latency_ns", "diagnostics", "restart"};
   return columns;
 }
 
@@ -110,6 +110,7 @@ std::string RunLog::format_row(const FrameRecord& r) {
   add(r.queue_depth >= 0 ? std::to_string(r.queue_depth) : std::string());
   add(r.pose_latency_ns >= 0 ? std::to_string(r.pose_latency_ns) : std::string());
   add(csv_field(r.diagnostics));
+  add(r.restart);
   return row;
 }
 

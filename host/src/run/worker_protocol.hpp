@@ -13,6 +13,10 @@
 // were refused), and add_frame's reply carries what the player asks next
 // (frame stats, state, stage times), taken by the worker right after it.
 //
+// Fault injection (tests only): the worker reads CRVIOS_FAULT_INJECT
+// (crvios/host/run/fault_injection.hpp) and crashes or hangs in the AddFrame of the frame
+// indices it names; FrameHeader carries the player's frame index for that.
+//
 // The worker's descriptors: 3 is its end of the socket, 4 the shared
 // memory file (posix_spawn's dup2 puts them there).
 #pragma once
@@ -51,6 +55,8 @@ enum class Op : uint32_t {
   StageLastFrame, ///< u32 capacity -> int64 t_ns, capacity x int64
   Quit,           ///< the worker destroys the instance and exits 0
   Sync,           ///< nothing; its reply reports the IMU samples sent before it
+  HasWarmStart,   ///< -> rc 1 when the estimator has crvios.warm_start/1
+  WarmStart,      ///< crvios_warm_state bytes
 };
 
 struct RequestHeader {
@@ -88,6 +94,7 @@ struct FrameHeader {
   uint32_t image_count = 0;
   uint32_t reserved = 0;
   uint64_t shared_bytes = 0;  ///< the shared memory file's size now (it only grows)
+  uint64_t frame_index = 0;   ///< the player's index of the frame (fault injection)
 };
 
 struct FrameImage {

@@ -9,5 +9,6 @@
 #include "stage_times.h"
 #include "status.h"
 #include "types.h"
+#include "warm_start.h"
 
 #endif /* CRVIOS_CRVIOS_H */

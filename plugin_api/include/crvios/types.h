@@ -102,6 +102,7 @@ typedef struct crvios_calibration {
 #define CRVIOS_STATE_VELOCITY_VALID (1u << 1)
 #define CRVIOS_STATE_BIASES_VALID (1u << 2)
 #define CRVIOS_STATE_COVARIANCE_VALID (1u << 3)
+#define CRVIOS_STATE_NAV_COVARIANCE_VALID (1u << 4) /* covariance_nav below */
 
 /* Tracking status of crvios_state.status. */
 #define CRVIOS_TRACKING_INITIALIZING 0u /* the host never drops a frame in this status */
@@ -125,6 +126,13 @@ typedef struct crvios_state {
    * orientation error is a right perturbation R_w_i = R_hat * Exp(dtheta) and
    * dp is in w. Valid only with CRVIOS_STATE_COVARIANCE_VALID. */
   double covariance_pose[36];
+  /* Appended (a reader checks struct_size): the 15x15 covariance of the
+   * whole navigation state, row-major, order [dtheta (3), dp (3), dv (3),
+   * dbg (3), dba (3)], dtheta and dp as above, dv in w, the biases in i;
+   * what a host hands a restarted instance (warm_start.h). Valid only with
+   * CRVIOS_STATE_NAV_COVARIANCE_VALID; a filter has it, an optimizer that
+   * computes no marginal covariance leaves the flag clear. */
+  double covariance_nav[225];
 } crvios_state;
 
 /* Per-frame statistics an estimator reports after each processed frame.

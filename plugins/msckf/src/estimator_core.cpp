@@ -32,10 +32,25 @@ void EstimatorCore::add_imu(const common::ImuMeasurement& m) {
   }
   have_imu_ = true;
   last_imu_ = m;
+  if (warm_ && !filter_.initialized()) {
+    if (m.t_ns <= warm_->state.t_ns) {
+      warm_->held = m;
+      return;
+    }
+    // No sample at or before the state time: this one's rates hold back to it.
+    filter_.initialize(warm_->state, warm_->P, warm_->held ? *warm_->held : m);
+    status_ = CRVIOS_TRACKING_OK;
+    last_update_ns_ = warm_->state.t_ns;
+    warm_.reset();
+  }
   if (filter_.initialized())
     filter_.add_imu(m);
   else
     initializer_.add(m);
+}
+
+void EstimatorCore::initialize_from(const ImuState& state, const Eigen::Matrix<double, 15, 15>& P) {
+  warm_ = WarmStart{state, P, std::nullopt};
 }
 
 Eigen::Matrix3d EstimatorCore::predict_camera_rotation(int64_t t_prev_ns, int64_t t_cur_ns) const {
@@ -52,6 +67,20 @@ void EstimatorCore::initialize(const ImuState& state, const Eigen::Matrix<double
 }
 
 UpdateReport EstimatorCore::process_frame(int64_t t_ns, const std::vector<FeatureMeasurement>& features) {
+  if (warm_ && !filter_.initialized() && warm_->held && t_ns >= warm_->state.t_ns) {
+    // The frame is at the state time, or no sample after it came yet: the
+    // held sample's rates carry the state to the frame.
+    filter_.initialize(warm_->state, warm_->P, *warm_->held);
+    status_ = CRVIOS_TRACKING_OK;
+    warm_.reset();
+    last_update_ns_ = t_ns;
+  }
+  if (warm_) {
+    UpdateReport r;
+    r.features_in_frame = static_cast<int>(features.size());
+    last_frame_ns_ = t_ns;
+    return r;
+  }
   if (!filter_.initialized()) {
     const std::optional<common::StaticInitResult> init = initializer_.try_initialize();
     if (!init || init->t_ns > t_ns) {

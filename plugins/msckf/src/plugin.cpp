@@ -98,10 +98,21 @@ class MsckfPlugin : public crvios::common::plugin::EstimatorPlugin {
 
   uint32_t tracking_status() const override { return core_->status(); }
 
+  bool has_warm_start() const override { return true; }
+  int32_t warm_start(const crvios::common::plugin::WarmStart& start) override {
+    // Without the host's covariance: the static initializer's, whose zero
+    // yaw and position terms make the given pose the world frame's gauge.
+    core_->initialize_from(start.state, start.covariance ? *start.covariance
+                                                         : core_->options().initial.covariance(
+                                                               start.state.q_w_i.toRotationMatrix()));
+    return CRVIOS_OK;
+  }
+
   std::optional<StateEstimate> estimate() const override {
     if (!core_->initialized() || core_->last_frame_ns() < 0) return std::nullopt;
     // The filter's error convention is the ABI's: right perturbation, then dp in w.
-    StateEstimate e{core_->filter().state(), core_->filter().pose_covariance()};
+    StateEstimate e{core_->filter().state(), core_->filter().pose_covariance(),
+                    Eigen::Matrix<double, 15, 15>(core_->filter().covariance().topLeftCorner<15, 15>())};
     e.state.t_ns = core_->last_frame_ns();
     return e;
   }

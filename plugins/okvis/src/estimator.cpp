@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -28,6 +29,8 @@ struct Estimator::Impl {
   std::vector<common::ImuMeasurement> imu;
   backend::Window window;
   bool initialized = false;
+  std::optional<common::NavState> warm;  ///< initialize_from's state, not started from yet
+  Estimator::StartSigmas warm_sigmas;
   int weak_frames = 0;  ///< consecutive frames with too few matched landmarks
   Eigen::Vector3d g_w;
 
@@ -82,15 +85,34 @@ struct Estimator::Impl {
     return static_cast<int>(pairs.size());
   }
 
+  /// The warm state carried to frame time t_ns by the IMU (as is at its own
+  /// time); nullopt while the samples do not reach t_ns yet.
+  std::optional<common::NavState> warm_state_at(int64_t t_ns) const {
+    common::NavState out = *warm;
+    if (t_ns == warm->t_ns) return out;
+    try {
+      const optimization::ImuPreintegration pre =
+          optimization::preintegrate(imu, warm->t_ns, t_ns, options.imu_noise, optimization::ImuBias{warm->b_g, warm->b_a});
+      const common::ImuKinematics k = pre.predict({warm->q_w_i, warm->p_w_i, warm->v_w_i}, {warm->b_g, warm->b_a}, g_w);
+      out.t_ns = t_ns;
+      out.q_w_i = k.q_w_i;
+      out.p_w_i = k.p_w_i;
+      out.v_w_i = k.v_w_i;
+      return out;
+    } catch (const std::invalid_argument&) {
+      return std::nullopt;
+    }
+  }
+
   void start(const common::NavState& s, std::array<ImageFeatures, 2> images, double sigma_tilt, double sigma_v,
-             FrameReport& rep) {
+             FrameReport& rep, double sigma_bg = 0.01, double sigma_ba = 0.1) {
     window.clear();
     auto f = std::make_unique<Frame>();
     f->set_nav_state(s);
     f->keyframe = true;
     f->images = std::move(images);
     window.frames.push_back(std::move(f));
-    window.priors.push_back(backend::initial_prior(window.newest(), sigma_tilt, sigma_v, 0.01, 0.1));
+    window.priors.push_back(backend::initial_prior(window.newest(), sigma_tilt, sigma_v, sigma_bg, sigma_ba));
     if (options.estimate_extrinsics) {
       // A restart also restarts the calibration: an extrinsic estimate may
       // be what failed.
@@ -286,7 +308,12 @@ Estimator::~Estimator() = default;
 void Estimator::add_imu(const common::ImuMeasurement& m) {
   if (!impl_->imu.empty() && m.t_ns <= impl_->imu.back().t_ns) return;  // out of order: the host guarantees order
   impl_->imu.push_back(m);
-  if (!impl_->initialized) impl_->static_init.add(m);
+  if (!impl_->initialized && !impl_->warm) impl_->static_init.add(m);
+}
+
+void Estimator::initialize_from(const common::NavState& state, const StartSigmas& sigmas) {
+  impl_->warm = state;
+  impl_->warm_sigmas = sigmas;
 }
 
 void Estimator::set_max_features(int n) {
@@ -309,6 +336,19 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
   const int64_t c1 = core::thread_cpu_ns();
   rep.detection_ns = c1 - c0;
 
+  if (!s.initialized && s.warm) {
+    if (t_ns < s.warm->t_ns) return rep;
+    s.trim_imu(s.warm->t_ns);
+    const std::optional<common::NavState> state = s.warm_state_at(t_ns);
+    if (!state) return rep;  // the IMU does not reach the frame yet
+    const Estimator::StartSigmas& sig = s.warm_sigmas;
+    s.start(*state, std::move(images), sig.tilt, sig.velocity, rep, sig.gyro_bias, sig.accel_bias);
+    s.warm.reset();
+    rep.initialized_now = true;
+    rep.matching_ns = core::thread_cpu_ns() - c1;
+    rep.window_states = 1;
+    return rep;
+  }
   if (!s.initialized) {
     s.trim_imu(t_ns);
     const std::optional<common::StaticInitResult> init = s.static_init.try_initialize();

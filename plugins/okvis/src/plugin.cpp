@@ -152,9 +152,24 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
     return reset_ ? CRVIOS_TRACKING_DEGRADED : CRVIOS_TRACKING_OK;
   }
 
+  bool has_warm_start() const override { return true; }
+  int32_t warm_start(const crvios::common::plugin::WarmStart& start) override {
+    using crvios::common::plugin::block_sigma;
+    // The host's covariance, when it has one, sets the prior's sigmas (kept
+    // within what the window can still correct); else the static start's.
+    const crvios::okvis::Estimator::StartSigmas d;
+    crvios::okvis::Estimator::StartSigmas s;
+    s.tilt = block_sigma(start.covariance, 0, d.tilt, 0.002, 0.1);
+    s.velocity = block_sigma(start.covariance, 6, d.velocity, 0.01, 1.0);
+    s.gyro_bias = block_sigma(start.covariance, 9, d.gyro_bias, 1e-4, 0.05);
+    s.accel_bias = block_sigma(start.covariance, 12, d.accel_bias, 0.005, 0.5);
+    estimator_->initialize_from(start.state, s);
+    return CRVIOS_OK;
+  }
+
   std::optional<StateEstimate> estimate() const override {
     if (!estimator_ || !estimator_->initialized() || last_t_ns_ < 0) return std::nullopt;
-    StateEstimate e{estimator_->newest_state(), std::nullopt};
+    StateEstimate e{estimator_->newest_state(), std::nullopt, std::nullopt};
     e.state.t_ns = last_t_ns_;
     return e;
   }

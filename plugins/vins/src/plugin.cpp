@@ -220,7 +220,8 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
 
   std::optional<StateEstimate> estimate() const override {
     if (!window_ || !window_->initialized() || last_t_ns_ < 0) return std::nullopt;
-    StateEstimate e{solved_this_frame_ ? window_->newest_state() : window_->predict_state(last_t_ns_), std::nullopt};
+    StateEstimate e{solved_this_frame_ ? window_->newest_state() : window_->predict_state(last_t_ns_), std::nullopt,
+                    std::nullopt};
     e.state.t_ns = last_t_ns_;
     return e;
   }

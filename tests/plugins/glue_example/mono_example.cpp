@@ -62,7 +62,7 @@ class MonoExample : public EstimatorPlugin {
     // The pose at the frame time, holding the latest IMU sample.
     if (last_) {
       const ImuKinematics k = integrate(*last_, images.t_ns, nullptr);
-      at_frame_ = StateEstimate{NavState{images.t_ns, k.q_w_i, k.p_w_i, k.v_w_i, bias_gyro_, {0, 0, 0}}, {}};
+      at_frame_ = StateEstimate{NavState{images.t_ns, k.q_w_i, k.p_w_i, k.v_w_i, bias_gyro_, {0, 0, 0}}, {}, {}};
     }
     return CRVIOS_OK;
   }

@@ -466,3 +466,18 @@ TEST_CASE("a profile text over 16 MiB is refused before parsing; one of 16 MiB i
   CHECK(crvios::profile::read_profile_file(exact) == at_limit);
   CHECK(crvios::profile::load_profile(exact).name == "m");
 }
+
+TEST_CASE("estimator.warm_restart: default true, false for cold restarts, a non-boolean refused with its path") {
+  Profile p;
+  REQUIRE(issues_of(R"({"name": "m", "estimator": {"plugin": "x"}})", &p).empty());
+  CHECK(p.isolation.warm_restart);
+  CHECK(p.resolved()["estimator"]["warm_restart"] == true);
+  REQUIRE(issues_of(R"({"name": "m", "estimator": {"plugin": "x", "warm_restart": false}})", &p).empty());
+  CHECK_FALSE(p.isolation.warm_restart);
+  CHECK(p.resolved()["estimator"]["warm_restart"] == false);
+  const auto issues = issues_of(R"({"name": "m", "estimator": {"plugin": "x", "warm_restart": "yes"}})");
+  REQUIRE(issues.size() == 1);
+  CHECK(any_issue(issues, "/estimator/warm_restart", "found string \"yes\""));
+  CHECK(any_issue(issues_of(R"({"name": "m", "estimator": {"plugin": "x", "warm_start": true}})"),
+                  "/estimator/warm_start", "warm_restart"));
+}

@@ -21,6 +21,11 @@
 // with add_stage_ns(index, ns); the SDK publishes them when on_frame accepts
 // the frame and answers the extension. An estimator that declares no stage
 // does not have the extension.
+//
+// Warm start (extension crvios.warm_start/1, warm_start.h): override
+// has_warm_start() to return true and on_warm_start(state); the SDK checks
+// the lifecycle (once, after start, before any IMU sample or frame) and a
+// NULL state, the class checks the values.
 //   CRVIOS_LIBRARY(crvios::sdk::estimator_entry<MyEstimator>({"my_est", "My estimator", "1.0.0",
 //                                                             "me", "what it is"}))
 //
@@ -284,6 +289,21 @@ class Estimator : public InstanceBase {
   /// The declared stages and their times (read by the glue).
   const StageTable& stage_table() const { return stages_; }
 
+  /// True when the class implements on_warm_start (crvios.warm_start/1).
+  virtual bool has_warm_start() const { return false; }
+  /// The starting state; called at most once, after start, before data.
+  virtual int32_t on_warm_start(const crvios_warm_state& /*state*/) { return CRVIOS_ERR_UNSUPPORTED; }
+
+  int32_t checked_warm_start(const crvios_warm_state* s) {
+    if (!started()) return fail("warm_start before start", CRVIOS_ERR_BAD_STATE);
+    if (have_imu_ || have_frame_) return fail("warm_start after the first IMU sample or frame", CRVIOS_ERR_BAD_STATE);
+    if (warm_started_) return fail("warm_start called twice", CRVIOS_ERR_BAD_STATE);
+    if (s == nullptr) return fail("NULL warm-start state");
+    const int32_t status = on_warm_start(*s);
+    if (status >= 0) warm_started_ = true;
+    return status;
+  }
+
   int32_t checked_imu(const crvios_imu_sample* s) {
     if (!started()) return fail("add_imu before start", CRVIOS_ERR_BAD_STATE);
     if (s == nullptr) return fail("NULL IMU sample");
@@ -329,7 +349,7 @@ class Estimator : public InstanceBase {
  private:
   StageTable stages_;
   crvios_calibration calibration_;
-  bool have_imu_ = false, have_frame_ = false;
+  bool have_imu_ = false, have_frame_ = false, warm_started_ = false;
   int64_t last_imu_ns_ = 0, last_frame_ns_ = 0;
 };
 
@@ -405,6 +425,21 @@ inline const crvios_stage_times_ext* stage_times_extension() {
   return &ext;
 }
 
+/// crvios.warm_start/1 over Estimator::on_warm_start; one table per library.
+inline const crvios_warm_start_ext* warm_start_extension() {
+  using H = EstimatorHolder;
+  static const crvios_warm_start_ext ext = [] {
+    crvios_warm_start_ext x{};
+    x.struct_size = sizeof x;
+    x.warm_start = [](const crvios_estimator* s, const crvios_warm_state* state) {
+      Estimator* e = H::get(s);
+      return guard(e, [&] { return e->checked_warm_start(state); });
+    };
+    return x;
+  }();
+  return &ext;
+}
+
 template <class T>
 const crvios_estimator* make_estimator(const crvios_estimator_config& config) {
   using H = EstimatorHolder;
@@ -470,6 +505,8 @@ const crvios_estimator* make_estimator(const crvios_estimator_config& config) {
     Estimator* e = H::get(s);
     if (id != nullptr && e->stage_table().size() > 0 && std::strcmp(id, CRVIOS_EXT_STAGE_TIMES) == 0)
       return stage_times_extension();
+    if (id != nullptr && e->has_warm_start() && std::strcmp(id, CRVIOS_EXT_WARM_START) == 0)
+      return warm_start_extension();
     return e->on_extension(id);
   };
   return &holder.release()->vtable;

@@ -76,6 +76,13 @@ int32_t EstimatorPlugin::on_state(crvios_state& out) {
   return CRVIOS_OK;
 }
 
+int32_t EstimatorPlugin::on_warm_start(const crvios_warm_state& state) {
+  std::string error;
+  const std::optional<WarmStart> start = warm_start_from_abi(state, error);
+  if (!start) return fail(id() + ": " + error, CRVIOS_ERR_INVALID_ARGUMENT);
+  return warm_start(*start);
+}
+
 int32_t EstimatorPlugin::on_frame_stats(crvios_frame_stats& out) {
   if (!have_stats_) return CRVIOS_NOT_READY;
   out = stats_;

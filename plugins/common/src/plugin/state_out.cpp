@@ -1,5 +1,7 @@
 #include "crvios/common/plugin/state_out.hpp"
 
+#include <cstddef>
+
 namespace crvios::common::plugin {
 
 void fill_state(const StateEstimate& estimate, crvios_state& out) {
@@ -21,6 +23,12 @@ void fill_state(const StateEstimate& estimate, crvios_state& out) {
     for (int r = 0; r < 6; ++r)
       for (int c = 0; c < 6; ++c) out.covariance_pose[6 * r + c] = (*estimate.pose_covariance)(r, c);
     out.flags |= CRVIOS_STATE_COVARIANCE_VALID;
+  }
+  // Only as far as the caller's struct reaches (an older host's is shorter).
+  if (estimate.nav_covariance && out.struct_size >= offsetof(crvios_state, covariance_nav) + sizeof out.covariance_nav) {
+    for (int r = 0; r < 15; ++r)
+      for (int c = 0; c < 15; ++c) out.covariance_nav[15 * r + c] = (*estimate.nav_covariance)(r, c);
+    out.flags |= CRVIOS_STATE_NAV_COVARIANCE_VALID;
   }
 }
 

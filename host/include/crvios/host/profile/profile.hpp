@@ -78,6 +78,10 @@ enum class Isolation { InProcess, Process };
 struct IsolationSettings {
   Isolation mode = Isolation::InProcess;
   double timeout_s = 5.0;  ///< estimator.isolation_timeout_s
+  /// estimator.warm_restart: a replacement instance (isolation restart,
+  /// divergence reset) starts from the last good state when the estimator
+  /// has crvios.warm_start/1 (PlayerConfig::warm_restart); false: cold.
+  bool warm_restart = true;
 };
 
 struct DatasetSettings {

@@ -30,6 +30,9 @@ struct DivergenceEvent {
   uint64_t frame_index = 0;
   std::string criterion;  ///< "non_finite", "covariance", "speed", "position_jump"
   std::string reason;     ///< the values that met it, e.g. "speed 500 m/s > 50 m/s"
+  /// Action reset: how the fresh instance started, "warm" or "cold"
+  /// (PlayerConfig::warm_restart); "" when the run stopped.
+  std::string restart;
 };
 
 class DivergenceDetector {

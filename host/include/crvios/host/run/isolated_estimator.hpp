@@ -75,13 +75,17 @@ class WorkerLink {
   /// pinned estimator thread): the estimator keeps running on that core.
   virtual void adopt_affinity() const = 0;
   virtual int pid() const = 0;
+  /// The player's index of the frame the next add_frame carries; the
+  /// worker's fault injection (CRVIOS_FAULT_INJECT) counts by it.
+  virtual void next_frame_index(uint64_t frame_index) const = 0;
   /// The refusals reported since the last take.
   virtual std::vector<ImuRefusal> take_imu_refusals() const = 0;
 };
 
 /// Starts a worker and creates the estimator in it (not started). Throws
 /// crvios::PluginError: no worker executable, the worker did not come up,
-/// the plugin refused to be created (its text).
+/// the plugin refused to be created (its text); crvios::InputError: a bad
+/// CRVIOS_FAULT_INJECT (test-only fault injection, fault_injection.hpp).
 plugin_host::EstimatorInstance spawn_isolated_estimator(const IsolationSpec& spec);
 
 /// The link of an instance made by spawn_isolated_estimator; nullptr for

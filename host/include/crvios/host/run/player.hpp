@@ -109,6 +109,10 @@ struct FrameRecord {
   /// Processed frames of an estimator with crvios.stage_times/1: thread CPU
   /// ns per stage, in the order PlayerObserver::on_stages named; else empty.
   std::vector<int64_t> stage_ns;
+  /// The first frame a replacement instance (a restart or a divergence
+  /// reset) was given: "warm" when it started from the last good state
+  /// (crvios.warm_start/1), "cold" when it initializes on its own; else "".
+  std::string restart;
 };
 
 /// The isolated estimator's worker crashed or hung (isolated_estimator.hpp)
@@ -124,6 +128,9 @@ struct EstimatorRestart {
   /// Incoming frames from the failure (the frame of the failed call
   /// included) up to that first processed frame, not processed.
   size_t frames_lost = 0;
+  /// How the new instance started: "warm" (from the last good state, in the
+  /// same world frame) or "cold" (its own initializer, a new world frame).
+  std::string start = "cold";
 };
 
 class PlayerObserver {
@@ -171,10 +178,21 @@ struct PlayerConfig {
   /// isolated estimator (a worker that crashes or hangs is replaced the same
   /// way: the parameter values in force, started, fed from the next event).
   std::function<plugin_host::EstimatorInstance()> make_estimator;
+  /// A replacement instance (either kind above) with crvios.warm_start/1
+  /// starts from the last good state -- the last pose output before the
+  /// failure or the divergence -- and the IMU samples since, so that its
+  /// trajectory continues in the same world frame (profile:
+  /// estimator.warm_restart). false, an estimator without the extension, no
+  /// good state yet, or one more than kWarmStateMaxAge_s old: a cold start.
+  bool warm_restart = true;
   /// The struct_size policies get crvios_frame_context with: the full size,
   /// or CRVIOS_FRAME_CONTEXT_SIZE_V1 to play a policy as an older host would.
   uint32_t frame_context_size = sizeof(crvios_frame_context);
 };
+
+/// The oldest last-good state a warm restart uses, sequence time before the
+/// replacement: older, the IMU alone would carry it too far.
+inline constexpr double kWarmStateMaxAge_s = 2.0;
 
 struct PlayerStats {
   size_t frames_total = 0;
@@ -210,6 +228,9 @@ struct PlayerStats {
   /// Isolated estimator: every worker failure, each followed by a fresh instance.
   std::vector<EstimatorRestart> estimator_restarts;
   double worker_cpu_seconds = 0;  ///< isolated estimator: CPU time of its worker processes
+  /// Replacement instances (restarts and divergence resets) by how they started.
+  size_t warm_starts = 0;
+  size_t cold_starts = 0;
   /// The run stopped at divergences.back(), before the end of the stream.
   bool stopped_diverged = false;
 };

@@ -51,6 +51,13 @@ class EstimatorCore {
   /// Starts directly from a known state (tests, or an outside initializer).
   void initialize(const ImuState& state, const Eigen::Matrix<double, 15, 15>& P, const common::ImuMeasurement& last);
 
+  /// Warm start (crvios.warm_start/1), before any IMU sample: the filter
+  /// starts at `state` with covariance P once the IMU stream passes
+  /// state.t_ns (propagating from there), and the static initializer never
+  /// runs. Frames before state.t_ns, or before an IMU sample after it, are
+  /// not used.
+  void initialize_from(const ImuState& state, const Eigen::Matrix<double, 15, 15>& P);
+
   bool initialized() const { return filter_.initialized(); }
   uint32_t status() const { return status_; }
   int64_t last_frame_ns() const { return last_frame_ns_; }
@@ -69,6 +76,12 @@ class EstimatorCore {
   int64_t last_update_ns_ = -1;
   bool have_imu_ = false;
   common::ImuMeasurement last_imu_;
+  struct WarmStart {
+    ImuState state;
+    Eigen::Matrix<double, 15, 15> P;
+    std::optional<common::ImuMeasurement> held;  ///< the last sample at or before state.t_ns
+  };
+  std::optional<WarmStart> warm_;  ///< given, the filter not started from it yet
 };
 
 }  // namespace crvios::msckf

@@ -90,6 +90,15 @@ class Estimator {
   Estimator& operator=(const Estimator&) = delete;
 
   void add_imu(const common::ImuMeasurement& m);
+  /// Warm start (crvios.warm_start/1), before any data: the first frame at
+  /// or after state.t_ns starts the window at `state` propagated by the IMU
+  /// to it, under a prior that holds its position and yaw (the world frame
+  /// stays the given one) with these standard deviations on tilt (rad),
+  /// velocity (m/s) and the biases; the static initializer never runs.
+  struct StartSigmas {
+    double tilt = 0.02, velocity = 0.05, gyro_bias = 0.01, accel_bias = 0.1;
+  };
+  void initialize_from(const common::NavState& state, const StartSigmas& sigmas);
   /// One stereo frame (CV_8UC1 images, cam0 and cam1 at t_ns).
   FrameReport process_frame(int64_t t_ns, const cv::Mat& cam0, const cv::Mat& cam1);
 

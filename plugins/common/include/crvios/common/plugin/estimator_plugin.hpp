@@ -9,7 +9,9 @@
 //    and the shared front-end's parameters, tracker construction and its
 //    online Phi;
 //  - finding and wrapping the frame's images (camera 1 only when used);
-//  - serving crvios_state and crvios_frame_stats in the ABI's conventions.
+//  - serving crvios_state and crvios_frame_stats in the ABI's conventions;
+//  - crvios.warm_start/1 for a plugin that overrides warm_start(): the state
+//    checked and converted (warm_start.hpp).
 #pragma once
 
 #include <crvios/common/frontend/stereo_tracker.hpp>
@@ -17,6 +19,7 @@
 #include <crvios/common/plugin/canonical_params.hpp>
 #include <crvios/common/plugin/frame_images.hpp>
 #include <crvios/common/plugin/state_out.hpp>
+#include <crvios/common/plugin/warm_start.hpp>
 #include <crvios/sdk/plugin.hpp>
 
 #include <memory>
@@ -51,6 +54,7 @@ class EstimatorPlugin : public sdk::Estimator {
   int32_t on_frame(const crvios_frame& frame) final;
   int32_t on_state(crvios_state& out) final;
   int32_t on_frame_stats(crvios_frame_stats& out) final;
+  int32_t on_warm_start(const crvios_warm_state& state) final;
 
  protected:
   /// Throws sdk::ConfigError for a bad config or calibration.
@@ -81,6 +85,11 @@ class EstimatorPlugin : public sdk::Estimator {
   virtual std::optional<StateEstimate> estimate() const = 0;
   /// CRVIOS_TRACKING_*; INITIALIZING before start.
   virtual uint32_t tracking_status() const = 0;
+  /// crvios.warm_start/1, after start and before any data, with a checked
+  /// state: start from it at the first frame at or after its time instead
+  /// of initializing. A plugin that overrides it also overrides
+  /// has_warm_start() to return true.
+  virtual int32_t warm_start(const WarmStart& /*start*/) { return CRVIOS_ERR_UNSUPPORTED; }
 
  private:
   PluginSetup setup_;

@@ -18,9 +18,12 @@ struct StateEstimate {
   /// In the ABI's order and perturbation convention (see above); absent
   /// when the estimator has none in that convention.
   std::optional<Eigen::Matrix<double, 6, 6>> pose_covariance;
+  /// 15x15 [dtheta, dp, dv, dbg, dba] in the same convention
+  /// (crvios_state.covariance_nav); absent when the estimator has none.
+  std::optional<Eigen::Matrix<double, 15, 15>> nav_covariance;
 };
 
-/// Fills pose, velocity, biases (and covariance when present) and the flags;
+/// Fills pose, velocity, biases (and the covariances present) and the flags;
 /// leaves status alone.
 void fill_state(const StateEstimate& estimate, crvios_state& out);
 

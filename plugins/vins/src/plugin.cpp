@@ -215,11 +215,20 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     // A reset leaves no state, and the ABI pairs "no state" with
     // INITIALIZING: the reset shows in frames.csv as ok -> initializing (and
     // in the log); lost_this_frame_ only keeps the record of it.
+    if (window_ && window_->warm_predicting()) return CRVIOS_TRACKING_DEGRADED;  // IMU only, depth to come
     return window_ && window_->initialized() ? CRVIOS_TRACKING_OK : CRVIOS_TRACKING_INITIALIZING;
   }
 
+  bool has_warm_start() const override { return true; }
+  int32_t warm_start(const crvios::common::plugin::WarmStart& start) override {
+    // The window has no prior to take a covariance: the given state is held
+    // as the gauge (the solve keeps the oldest slot's position and yaw).
+    window_->initialize_from(start.state);
+    return CRVIOS_OK;
+  }
+
   std::optional<StateEstimate> estimate() const override {
-    if (!window_ || !window_->initialized() || last_t_ns_ < 0) return std::nullopt;
+    if (!window_ || !(window_->initialized() || window_->warm_predicting()) || last_t_ns_ < 0) return std::nullopt;
     StateEstimate e{solved_this_frame_ ? window_->newest_state() : window_->predict_state(last_t_ns_), std::nullopt,
                     std::nullopt};
     e.state.t_ns = last_t_ns_;

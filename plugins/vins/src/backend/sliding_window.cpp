@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <deque>
+#include <optional>
 #include <stdexcept>
 
 namespace crvios::vins {
@@ -32,6 +33,7 @@ struct SlidingWindow::Impl {
   Prior prior;
   std::deque<common::ImuMeasurement> imu;
   bool initialized = false;
+  std::optional<common::NavState> warm;  ///< initialize_from's state until the window is solved from it
   int frames_since_attempt = 0;
   int resets = 0;
 
@@ -41,6 +43,7 @@ struct SlidingWindow::Impl {
   void trim_imu(int64_t t_ns);
   bool second_newest_is_keyframe(int newest, int tracked) const;
   void attempt_initialization(WindowReport& report);
+  void start_from_warm(WindowReport& report);
   void optimize(WindowReport& report);
   std::string failure() const;
   void slide(bool keyframe);
@@ -111,6 +114,7 @@ WindowReport SlidingWindow::process_frame(int64_t t_ns, const FrameFeatures& fea
   if (s.count > 0 && t_ns <= s.slots[static_cast<size_t>(s.count - 1)].t_ns) {
     throw std::invalid_argument("vins: frame times must increase");
   }
+  if (s.warm && s.count == 0 && t_ns < s.warm->t_ns) return report;  // before the warm state: not used
   const int64_t t_pre0 = core::thread_cpu_ns();
   const int n = s.count;
   Slot& slot = s.slots[static_cast<size_t>(n)];
@@ -120,7 +124,7 @@ WindowReport SlidingWindow::process_frame(int64_t t_ns, const FrameFeatures& fea
     const Slot& previous = s.slots[static_cast<size_t>(n - 1)];
     slot.imu = s.preintegrate(previous.t_ns, t_ns, previous.bias());
     common::NavState predicted = previous.nav_state();
-    if (slot.imu && s.initialized) {
+    if (slot.imu && (s.initialized || s.warm)) {
       const common::ImuKinematics k =
           slot.imu->predict({predicted.q_w_i, predicted.p_w_i, predicted.v_w_i}, previous.bias(), s.g_w);
       predicted.q_w_i = k.q_w_i;
@@ -129,6 +133,20 @@ WindowReport SlidingWindow::process_frame(int64_t t_ns, const FrameFeatures& fea
     }
     predicted.t_ns = t_ns;
     slot.set_nav_state(predicted);
+  } else if (s.warm) {
+    // The warm state carried to this frame (as is when the IMU does not reach it).
+    common::NavState start = *s.warm;
+    const optimization::ImuBias bias{start.b_g, start.b_a};
+    if (t_ns > start.t_ns) {
+      if (const auto imu = s.preintegrate(start.t_ns, t_ns, bias)) {
+        const common::ImuKinematics k = imu->predict({start.q_w_i, start.p_w_i, start.v_w_i}, bias, s.g_w);
+        start.q_w_i = k.q_w_i;
+        start.p_w_i = k.p_w_i;
+        start.v_w_i = k.v_w_i;
+      }
+    }
+    start.t_ns = t_ns;
+    slot.set_nav_state(start);
   } else {
     slot.set_nav_state(common::NavState{});
   }
@@ -138,7 +156,9 @@ WindowReport SlidingWindow::process_frame(int64_t t_ns, const FrameFeatures& fea
   report.keyframe = s.second_newest_is_keyframe(n, tracked);
   report.preintegration_ns = core::thread_cpu_ns() - t_pre0;
 
-  if (!s.initialized) {
+  if (!s.initialized && s.warm) {
+    if (s.count == s.capacity()) s.start_from_warm(report);
+  } else if (!s.initialized) {
     if (s.count == s.capacity()) s.attempt_initialization(report);
   } else {
     s.optimize(report);
@@ -156,6 +176,16 @@ WindowReport SlidingWindow::process_frame(int64_t t_ns, const FrameFeatures& fea
   report.initialized = s.initialized;
   report.window_states = s.count;
   return report;
+}
+
+void SlidingWindow::Impl::start_from_warm(WindowReport& report) {
+  // The slots hold the IMU-propagated poses: they give the features their
+  // depth (optimize triangulates first), and the solve refines the window.
+  warm.reset();
+  prior = Prior{};
+  initialized = true;
+  report.init_succeeded = true;
+  optimize(report);
 }
 
 void SlidingWindow::Impl::attempt_initialization(WindowReport& report) {
@@ -355,6 +385,10 @@ void SlidingWindow::Impl::reset_window(int64_t t_ns, const FrameFeatures& featur
 }
 
 bool SlidingWindow::initialized() const { return impl_->initialized; }
+
+void SlidingWindow::initialize_from(const common::NavState& state) { impl_->warm = state; }
+
+bool SlidingWindow::warm_predicting() const { return impl_->warm.has_value() && impl_->count > 0; }
 
 common::NavState SlidingWindow::newest_state() const {
   if (impl_->count == 0) return {};

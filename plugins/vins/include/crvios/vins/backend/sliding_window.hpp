@@ -120,6 +120,18 @@ class SlidingWindow {
   /// bridged by holding the last sample).
   WindowReport process_frame(int64_t t_ns, const FrameFeatures& features);
 
+  /// Warm start (crvios.warm_start/1), before any frame: the visual-inertial
+  /// structure from motion never runs. The first frame at or after
+  /// state.t_ns gets `state` propagated by the IMU, each later frame its
+  /// predecessor's state propagated, and once the window is full the
+  /// features are triangulated from those poses and the window solved, its
+  /// position and yaw held at the oldest slot's (the given world frame).
+  void initialize_from(const common::NavState& state);
+  /// A warm start is under way (given, the window not solved from it yet)
+  /// and a frame is in the window: newest_state() and predict_state() are
+  /// then the IMU-propagated states, in the given world frame.
+  bool warm_predicting() const;
+
   bool initialized() const;
   /// The newest slot's state; meaningful only when initialized().
   common::NavState newest_state() const;

@@ -89,6 +89,14 @@ def dist(a, b):
     return math.sqrt(sum((a[i] - b[i]) ** 2 for i in range(3)))
 
 
+def frame_cpu_median_ms(out):
+    """The median frame_cpu_ns of the processed frames (the estimator's CPU for a frame)."""
+    with open(os.path.join(out, "frames.csv"), newline="") as f:
+        ns = [int(r["frame_cpu_ns"]) for r in csv.DictReader(f)
+              if r["outcome"] == "processed" and r["frame_cpu_ns"] not in ("", "-1")]
+    return statistics.median(ns) * 1e-6 if ns else None
+
+
 def frame_times(out):
     with open(os.path.join(out, "frames.csv"), newline="") as f:
         return [int(r["t_ns"]) for r in csv.DictReader(f)]
@@ -166,20 +174,23 @@ def main():
             ref_ate = None
             for name, profile, faults in plan:
                 prior = [r for r in results if (r["estimator"], r["sequence"], r["run"]) == (est, seq, name)]
+                out = os.path.join(args.out, "%s-%s-%s" % (est, seq, name))
                 if prior:
                     r = prior[0]
+                    if "frame_cpu_median_ms" not in r and os.path.exists(os.path.join(out, "frames.csv")):
+                        r["frame_cpu_median_ms"] = frame_cpu_median_ms(out)
                 else:
                     if name.endswith("-cold") and not any(
                             x["estimator"] == est and x["sequence"] == seq and x["run"] == name.replace("cold", "warm")
                             and x["warm_starts"] > 0 for x in results):
                         continue  # no warm start to compare with: the cold run would repeat the warm one
-                    out = os.path.join(args.out, "%s-%s-%s" % (est, seq, name))
                     raw = run(args, profile, out, faults)
                     s = raw["summary"]
                     r = {"estimator": est, "sequence": seq, "run": name, "faults": faults, "status": s["status"],
                          "frames_processed": s["frames_processed"], "frames_total": s["frames_total"],
                          "poses_written": s.get("poses_written"), "ate_m": s.get("ate_trans_rmse_m"),
                          "tree_cpu_ms_per_frame": raw["tree_cpu_s"] / max(1, s["frames_processed"]) * 1e3,
+                         "frame_cpu_median_ms": frame_cpu_median_ms(out),
                          "warm_starts": s.get("warm_starts", 0), "cold_starts": s.get("cold_starts", 0),
                          "restarts": s.get("estimator_restarts", 0), "faults_seen": fault_metrics(out, s, gt)}
                     results.append(r)
@@ -198,18 +209,20 @@ def main():
         json.dump(results, f, indent=2)
     with open(os.path.join(args.out, "runs.csv"), "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["estimator", "sequence", "run", "status", "ate_m", "ate_ratio", "tree_cpu_ms_per_frame",
+        w.writerow(["estimator", "sequence", "run", "status", "poses_written", "ate_m", "ate_ratio",
+                    "tree_cpu_ms_per_frame", "frame_cpu_median_ms",
                     "warm_starts", "cold_starts", "fault_frame", "reason", "start", "resume_s", "step_m", "gt_step_m",
                     "frames_lost", "frames_to_pose"])
         for r in results:
             for x in r["faults_seen"] or [{}]:
-                w.writerow([r["estimator"], r["sequence"], r["run"], r["status"], r["ate_m"], r.get("ate_ratio"),
-                            "%.4f" % r["tree_cpu_ms_per_frame"], r["warm_starts"], r["cold_starts"],
+                w.writerow([r["estimator"], r["sequence"], r["run"], r["status"], r["poses_written"], r["ate_m"],
+                            r.get("ate_ratio"), "%.4f" % r["tree_cpu_ms_per_frame"], r.get("frame_cpu_median_ms"),
+                            r["warm_starts"], r["cold_starts"],
                             x.get("frame_index"), x.get("reason"), x.get("start"), x.get("resume_s"),
                             x.get("step_m"), x.get("gt_step_m"), x.get("frames_lost"), x.get("frames_to_pose")])
     # Medians over the sequences (seeds).
     print("\nestimator run         completed  median ATE ratio  resumed<=0.2s  median resume s  "
-          "median |step-gt_step| m  frames lost (sum)")
+          "median |step-gt_step| m  frames lost (sum)  poses written (median)")
     for est in args.estimators.split(","):
         for name in ("crash-warm", "crash-cold", "hang-warm", "hang-cold"):
             rs = [r for r in results if r["estimator"] == est and r["run"] == name]
@@ -220,18 +233,22 @@ def main():
             resume = [x["resume_s"] for x in faults if x["resume_s"] is not None]
             cont = [abs(x["step_m"] - x["gt_step_m"]) for x in faults if x["step_m"] is not None]
             ratios = [r["ate_ratio"] for r in rs if r["ate_ratio"] is not None]
-            print("%-9s %-12s %d/%d       %-17s %d/%d          %-16s %-24s %d" % (
+            poses = statistics.median(r["poses_written"] or 0 for r in rs)
+            print("%-9s %-12s %d/%d       %-17s %d/%d          %-16s %-24s %-18d %d" % (
                 est, name, sum(r["status"] == "completed" for r in rs), len(rs),
                 "%.3f" % statistics.median(ratios) if ratios else "-", len(resumed), len(faults),
                 "%.3f" % statistics.median(resume) if resume else "never", "%.3f" % statistics.median(cont) if cont else "-",
-                sum(x["frames_lost"] for x in faults)))
-    print("\nisolation cost (CPU of the process tree per processed frame, medians over sequences)")
+                sum(x["frames_lost"] for x in faults), poses))
+    print("\nisolation cost per processed frame, medians over sequences: the CPU of the process tree "
+          "(getrusage), and the median frame_cpu_ns")
     for est in args.estimators.split(","):
-        inp = [r["tree_cpu_ms_per_frame"] for r in results if r["estimator"] == est and r["run"] == "inproc"]
-        iso = [r["tree_cpu_ms_per_frame"] for r in results if r["estimator"] == est and r["run"] == "iso"]
-        if inp and iso:
-            print("%-6s in-process %.3f ms, isolated %.3f ms, ratio %.4f" % (
-                est, statistics.median(inp), statistics.median(iso), statistics.median(iso) / statistics.median(inp)))
+        for key in ("tree_cpu_ms_per_frame", "frame_cpu_median_ms"):
+            inp = [r[key] for r in results if r["estimator"] == est and r["run"] == "inproc" and r.get(key)]
+            iso = [r[key] for r in results if r["estimator"] == est and r["run"] == "iso" and r.get(key)]
+            if inp and iso:
+                print("%-6s %-22s in-process %.3f ms, isolated %.3f ms, ratio %.4f" % (
+                    est, key, statistics.median(inp), statistics.median(iso),
+                    statistics.median(iso) / statistics.median(inp)))
 
 
 if __name__ == "__main__":

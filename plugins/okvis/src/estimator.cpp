@@ -30,7 +30,7 @@ struct Estimator::Impl {
   backend::Window window;
   bool initialized = false;
   std::optional<common::NavState> warm;  ///< initialize_from's state, not started from yet
-  Estimator::StartSigmas warm_sigmas;
+  common::StartSigmas warm_sigmas;
   int weak_frames = 0;  ///< consecutive frames with too few matched landmarks
   Eigen::Vector3d g_w;
 
@@ -311,7 +311,7 @@ void Estimator::add_imu(const common::ImuMeasurement& m) {
   if (!impl_->initialized && !impl_->warm) impl_->static_init.add(m);
 }
 
-void Estimator::initialize_from(const common::NavState& state, const StartSigmas& sigmas) {
+void Estimator::initialize_from(const common::NavState& state, const common::StartSigmas& sigmas) {
   impl_->warm = state;
   impl_->warm_sigmas = sigmas;
 }
@@ -341,7 +341,7 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
     s.trim_imu(s.warm->t_ns);
     const std::optional<common::NavState> state = s.warm_state_at(t_ns);
     if (!state) return rep;  // the IMU does not reach the frame yet
-    const Estimator::StartSigmas& sig = s.warm_sigmas;
+    const common::StartSigmas& sig = s.warm_sigmas;
     s.start(*state, std::move(images), sig.tilt, sig.velocity, rep, sig.gyro_bias, sig.accel_bias);
     s.warm.reset();
     rep.initialized_now = true;

@@ -154,16 +154,8 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
 
   bool has_warm_start() const override { return true; }
   int32_t warm_start(const crvios::common::plugin::WarmStart& start) override {
-    using crvios::common::plugin::block_sigma;
-    // The host's covariance, when it has one, sets the prior's sigmas (kept
-    // within what the window can still correct); else the static start's.
-    const crvios::okvis::Estimator::StartSigmas d;
-    crvios::okvis::Estimator::StartSigmas s;
-    s.tilt = block_sigma(start.covariance, 0, d.tilt, 0.002, 0.1);
-    s.velocity = block_sigma(start.covariance, 6, d.velocity, 0.01, 1.0);
-    s.gyro_bias = block_sigma(start.covariance, 9, d.gyro_bias, 1e-4, 0.05);
-    s.accel_bias = block_sigma(start.covariance, 12, d.accel_bias, 0.005, 0.5);
-    estimator_->initialize_from(start.state, s);
+    // The host's covariance, when it has one, sets the prior's sigmas; else the static start's.
+    estimator_->initialize_from(start.state, crvios::common::plugin::start_sigmas(start));
     return CRVIOS_OK;
   }
 

@@ -221,8 +221,8 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
 
   bool has_warm_start() const override { return true; }
   int32_t warm_start(const crvios::common::plugin::WarmStart& start) override {
-    // The window has no prior to take a covariance: the given state is held
-    // as the gauge (the solve keeps the oldest slot's position and yaw).
+    // Position and yaw are the gauge (the solve keeps the oldest slot's);
+    // the window has no prior to take the host's covariance.
     window_->initialize_from(start.state);
     return CRVIOS_OK;
   }

@@ -68,18 +68,27 @@ std::string restart_after_fault(const crvios::run::RunResult& r) {
   return "?";
 }
 
+/// The run completed with one restart of kind `start` ("warm", "cold"),
+/// counted and marked on the first frame after the fault.
+void check_one_restart(const crvios::run::RunResult& r, const std::string& start, const std::string& reason) {
+  const nlohmann::json& s = r.summary;
+  CHECK(s["status"] == "completed");
+  REQUIRE(s["estimator_restarts"] == 1);
+  const nlohmann::json& event = s["estimator_restart_events"][0];
+  CHECK(event["frame_index"] == kFaultFrame);
+  CHECK(event["start"] == start);
+  if (reason == "timeout") CHECK(event["reason"] == "timeout");
+  CHECK(s["warm_starts"] == (start == "warm" ? 1 : 0));
+  CHECK(s["cold_starts"] == (start == "cold" ? 1 : 0));
+  CHECK(restart_after_fault(r) == start);
+}
+
 }  // namespace
 
 TEST_CASE("an isolated msckf crashing in flight restarts warm: poses resume at once, where they were") {
   const crvios::run::RunResult r = run_with_faults("crash_warm", "crash@" + std::to_string(kFaultFrame), "");
   const nlohmann::json& s = r.summary;
-  CHECK(s["status"] == "completed");
-  REQUIRE(s["estimator_restarts"] == 1);
-  CHECK(s["estimator_restart_events"][0]["frame_index"] == kFaultFrame);
-  CHECK(s["estimator_restart_events"][0]["start"] == "warm");
-  CHECK(s["warm_starts"] == 1);
-  CHECK(s["cold_starts"] == 0);
-  CHECK(restart_after_fault(r) == "warm");
+  check_one_restart(r, "warm", "crash");
   const AroundFault a = around_fault(r);
   REQUIRE(a.after);
   const double gap_s = static_cast<double>(a.after->t_ns - a.fault_t_ns) * 1e-9;
@@ -96,13 +105,7 @@ TEST_CASE("an isolated msckf crashing in flight restarts warm: poses resume at o
 TEST_CASE("with warm_restart false the same crash is a cold start: no pose for the static initializer in motion") {
   const crvios::run::RunResult r =
       run_with_faults("crash_cold", "crash@" + std::to_string(kFaultFrame), ", \"warm_restart\": false");
-  const nlohmann::json& s = r.summary;
-  CHECK(s["status"] == "completed");
-  REQUIRE(s["estimator_restarts"] == 1);
-  CHECK(s["estimator_restart_events"][0]["start"] == "cold");
-  CHECK(s["cold_starts"] == 1);
-  CHECK(s["warm_starts"] == 0);
-  CHECK(restart_after_fault(r) == "cold");
+  check_one_restart(r, "cold", "crash");
   const AroundFault a = around_fault(r);
   CHECK((!a.after || a.after->t_ns - a.fault_t_ns > 200'000'000));
 }
@@ -110,11 +113,7 @@ TEST_CASE("with warm_restart false the same crash is a cold start: no pose for t
 TEST_CASE("an isolated msckf hanging in flight is killed after the timeout and restarts warm") {
   const crvios::run::RunResult r =
       run_with_faults("hang_warm", "hang@" + std::to_string(kFaultFrame), ", \"isolation_timeout_s\": 0.5");
-  const nlohmann::json& s = r.summary;
-  CHECK(s["status"] == "completed");
-  REQUIRE(s["estimator_restarts"] == 1);
-  CHECK(s["estimator_restart_events"][0]["reason"] == "timeout");
-  CHECK(s["estimator_restart_events"][0]["start"] == "warm");
+  check_one_restart(r, "warm", "timeout");
   const AroundFault a = around_fault(r);
   REQUIRE(a.after);
   CHECK(static_cast<double>(a.after->t_ns - a.fault_t_ns) * 1e-9 <= 0.2);

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <map>
+#include <optional>
 #include <set>
 #include <thread>
 #include <vector>
@@ -18,7 +19,9 @@ namespace fakes {
 
 /// Stays INITIALIZING for `init_frames` processed frames, then OK; the pose
 /// x is the number of processed frames. Config: {"init_frames": n,
-/// "sleep_ms": per-frame sleep, "busy_us": per-frame busy loop, "fail_start": bool}.
+/// "sleep_ms": per-frame sleep, "busy_us": per-frame busy loop, "fail_start": bool,
+/// "warm": bool (has crvios.warm_start/1: x then continues from the given
+/// state's), "jump_at": n (the n-th processed frame's x jumps by 1e6 m)}.
 class Estimator : public crvios::sdk::Estimator {
  public:
   static Estimator*& last() {
@@ -31,6 +34,8 @@ class Estimator : public crvios::sdk::Estimator {
     sleep_ms = j.value("sleep_ms", 0);
     busy_us = j.value("busy_us", 0);
     fail_start = j.value("fail_start", false);
+    warm_capable = j.value("warm", false);
+    jump_at = j.value("jump_at", -1);
     declare_param({"frontend.max_features", "features", "", 10, 500, 150, true, true});
     declare_param({"backend.window_size", "window", "", 2, 30, 10, true, false});
     declare_param({"fake.gain", "gain", "", 0, 1, 0.5, false, true});
@@ -45,6 +50,11 @@ class Estimator : public crvios::sdk::Estimator {
   }
   int32_t on_imu(const crvios_imu_sample& s) override {
     imu_times.push_back(s.t_ns);
+    return CRVIOS_OK;
+  }
+  bool has_warm_start() const override { return warm_capable; }
+  int32_t on_warm_start(const crvios_warm_state& s) override {
+    warm = s;
     return CRVIOS_OK;
   }
   int32_t on_frame(const crvios_frame& f) override {
@@ -65,7 +75,8 @@ class Estimator : public crvios::sdk::Estimator {
     out.status = frame_times.size() <= static_cast<size_t>(init_frames) ? CRVIOS_TRACKING_INITIALIZING
                                                                           : CRVIOS_TRACKING_OK;
     out.flags = out.status == CRVIOS_TRACKING_OK ? CRVIOS_STATE_POSE_VALID : 0u;
-    out.p_w_i[0] = static_cast<double>(frame_times.size());
+    out.p_w_i[0] = (warm ? warm->p_w_i[0] : 0.0) + static_cast<double>(frame_times.size()) +
+                   (static_cast<int>(frame_times.size()) == jump_at ? 1e6 : 0.0);
     out.q_w_i[3] = 1;
     return CRVIOS_OK;
   }
@@ -82,8 +93,9 @@ class Estimator : public crvios::sdk::Estimator {
     return CRVIOS_OK;
   }
 
-  int init_frames = 0, sleep_ms = 0, busy_us = 0;
-  bool fail_start = false;
+  int init_frames = 0, sleep_ms = 0, busy_us = 0, jump_at = -1;
+  bool fail_start = false, warm_capable = false;
+  std::optional<crvios_warm_state> warm;  ///< the warm start given
   double window_at_start = -1, features_at_start = -1;
   std::vector<int64_t> imu_times, frame_times;
   std::vector<double> features_seen;

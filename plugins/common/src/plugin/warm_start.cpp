@@ -55,11 +55,19 @@ std::optional<WarmStart> warm_start_from_abi(const crvios_warm_state& in, std::s
   return out;
 }
 
-double block_sigma(const std::optional<Eigen::Matrix<double, 15, 15>>& covariance, int first, double fallback,
-                   double lo, double hi) {
-  if (!covariance) return fallback;
-  const double var = covariance->diagonal().segment<3>(first).maxCoeff();
-  return std::clamp(std::sqrt(std::max(var, 0.0)), lo, hi);
+StartSigmas start_sigmas(const WarmStart& start) {
+  const StartSigmas d;
+  if (!start.covariance) return d;
+  const Eigen::Matrix<double, 15, 15>& P = *start.covariance;
+  auto sigma = [&](int first, double lo, double hi) {
+    return std::clamp(std::sqrt(std::max(P.diagonal().segment<3>(first).maxCoeff(), 0.0)), lo, hi);
+  };
+  StartSigmas s;
+  s.tilt = sigma(0, 0.002, 0.1);
+  s.velocity = sigma(6, 0.01, 1.0);
+  s.gyro_bias = sigma(9, 1e-4, 0.05);
+  s.accel_bias = sigma(12, 0.005, 0.5);
+  return s;
 }
 
 }  // namespace crvios::common::plugin

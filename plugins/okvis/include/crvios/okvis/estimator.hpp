@@ -10,6 +10,7 @@
 #pragma once
 
 #include <crvios/common/imu/nav_state.hpp>
+#include <crvios/common/imu/start_sigmas.hpp>
 #include <crvios/common/imu/propagation.hpp>
 #include <crvios/common/imu/static_init.hpp>
 #include <crvios/core/camera/camera_model.hpp>
@@ -95,10 +96,7 @@ class Estimator {
   /// to it, under a prior that holds its position and yaw (the world frame
   /// stays the given one) with these standard deviations on tilt (rad),
   /// velocity (m/s) and the biases; the static initializer never runs.
-  struct StartSigmas {
-    double tilt = 0.02, velocity = 0.05, gyro_bias = 0.01, accel_bias = 0.1;
-  };
-  void initialize_from(const common::NavState& state, const StartSigmas& sigmas);
+  void initialize_from(const common::NavState& state, const common::StartSigmas& sigmas);
   /// One stereo frame (CV_8UC1 images, cam0 and cam1 at t_ns).
   FrameReport process_frame(int64_t t_ns, const cv::Mat& cam0, const cv::Mat& cam1);
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <crvios/common/imu/nav_state.hpp>
+#include <crvios/common/imu/start_sigmas.hpp>
 #include <crvios/warm_start.h>
 
 #include <Eigen/Core>
@@ -25,10 +26,10 @@ struct WarmStart {
 /// diagonal (only with CRVIOS_WARM_START_COVARIANCE_VALID).
 std::optional<WarmStart> warm_start_from_abi(const crvios_warm_state& in, std::string& error);
 
-/// The standard deviation a prior block of `covariance` (rows/cols
-/// [first, first+3)) has at most, clamped to [lo, hi]; `fallback` without
-/// a covariance. For an estimator whose prior takes one sigma per block.
-double block_sigma(const std::optional<Eigen::Matrix<double, 15, 15>>& covariance, int first, double fallback,
-                   double lo, double hi);
+/// The sigmas of a prior on the warm state for an estimator whose prior
+/// takes one per block: each block's largest standard deviation in the
+/// host's covariance, clamped to what a window can still correct, or a
+/// static start's (StartSigmas{}) without a covariance.
+StartSigmas start_sigmas(const WarmStart& start);
 
 }  // namespace crvios::common::plugin

@@ -126,6 +126,9 @@ class SlidingWindow {
   /// predecessor's state propagated, and once the window is full the
   /// features are triangulated from those poses and the window solved, its
   /// position and yaw held at the oldest slot's (the given world frame).
+  /// No prior on velocity and biases: with one (sigmas of a static start)
+  /// the posyaw ATE of V1_02-s1 with three restarts was 0.075 m against
+  /// 0.059 m without (experiments/warm-restart).
   void initialize_from(const common::NavState& state);
   /// A warm start is under way (given, the window not solved from it yet)
   /// and a frame is in the window: newest_state() and predict_state() are

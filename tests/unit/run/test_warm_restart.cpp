@@ -5,7 +5,9 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "fakes.hpp"
 
@@ -21,7 +23,9 @@ constexpr int kWarmJumpAt = 10;  // the 10th processed frame (index 9) diverges
 struct WarmResetRun {
   crvios::run::PlayerStats stats;
   fakes::Recorder rec;
-  fakes::Estimator* fresh = nullptr;
+  // Of the fresh instance (destroyed with the player's instances).
+  std::optional<crvios_warm_state> warm;
+  std::vector<int64_t> imu_times;
 };
 
 WarmResetRun run_with_warm_reset(bool warm_restart, bool fresh_has_warm) {
@@ -43,7 +47,8 @@ WarmResetRun run_with_warm_reset(bool warm_restart, bool fresh_has_warm) {
   Player player(inst.estimator, inst.policies, nullptr, config, &out.rec);
   fakes::Source source(kWarmFrames, kWarmPeriod, 9);
   out.stats = player.run(source);
-  out.fresh = fakes::Estimator::last();
+  out.warm = fakes::Estimator::last()->warm;
+  out.imu_times = fakes::Estimator::last()->imu_times;
   return out;
 }
 
@@ -56,19 +61,20 @@ TEST_CASE("a divergence reset starts the fresh instance warm from the last state
   CHECK(r.stats.cold_starts == 0);
   REQUIRE(r.stats.divergences.size() == 1);
   CHECK(r.stats.divergences[0].restart == "warm");
-  REQUIRE(r.fresh->warm);
-  const crvios_warm_state& w = *r.fresh->warm;
-  // Frame index kWarmJumpAt - 2 is the last one before the diverged one.
-  const int64_t t_good = 1000000000LL + (kWarmJumpAt - 2) * kWarmPeriod;
+  REQUIRE(r.warm);
+  const crvios_warm_state& w = *r.warm;
+  // Frame index kWarmJumpAt - 2 is the last one before the diverged one (the
+  // source puts a frame after its 9 IMU samples, at 9/10 of its period).
+  const int64_t t_good = 1000000000LL + (kWarmJumpAt - 2) * kWarmPeriod + 9 * kWarmPeriod / 10;
   CHECK(w.t_ns == t_good);
   CHECK(w.p_w_i[0] == doctest::Approx(kWarmJumpAt - 1));
   CHECK(w.q_w_i[3] == doctest::Approx(1.0));
   CHECK((w.flags & CRVIOS_WARM_START_COVARIANCE_VALID) == 0);  // the fake reports none
   // The samples from the last one at or before t_good on, then the stream.
-  REQUIRE(r.fresh->imu_times.size() >= 2);
-  CHECK(r.fresh->imu_times[0] <= t_good);
-  CHECK(r.fresh->imu_times[1] > t_good);
-  CHECK(std::is_sorted(r.fresh->imu_times.begin(), r.fresh->imu_times.end()));
+  REQUIRE(r.imu_times.size() >= 2);
+  CHECK(r.imu_times[0] <= t_good);
+  CHECK(r.imu_times[1] > t_good);
+  CHECK(std::is_sorted(r.imu_times.begin(), r.imu_times.end()));
   // The first frame after the reset is marked warm and the poses continue:
   // x counts on from the last good state's.
   REQUIRE(r.rec.frames.size() == static_cast<size_t>(kWarmFrames));
@@ -86,7 +92,7 @@ TEST_CASE("with warm_restart off, or a fresh estimator without the extension, th
     CHECK(r.stats.warm_starts == 0);
     CHECK(r.stats.cold_starts == 1);
     CHECK(r.stats.divergences[0].restart == "cold");
-    CHECK_FALSE(r.fresh->warm);
+    CHECK_FALSE(r.warm);
     CHECK(r.rec.frames[kWarmJumpAt].restart == "cold");
     // A cold start begins its own world frame: x from 1 again.
     CHECK(r.rec.poses.back().p_w_i[0] == doctest::Approx(kWarmFrames - kWarmJumpAt));

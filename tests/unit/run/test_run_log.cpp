@@ -60,6 +60,7 @@ TEST_CASE("the run log writes a header, one row per frame and the poses, each li
   d.changes = "frontend.max_features=120";
   d.has_resource = true;
   d.resource.core_usage_percent = 87.5;
+  d.restart = "warm";  // the first frame a replacement instance got
   log.on_frame(d);
   crvios_state s{};
   s.t_ns = r.t_ns;
@@ -82,6 +83,9 @@ TEST_CASE("the run log writes a header, one row per frame and the poses, each li
   CHECK(frames[1].find(",4500000,") != std::string::npos);
   CHECK(frames[2].find(",dropped,\"agility_dropper: low agility, alpha=0.1\",initializing,") != std::string::npos);
   CHECK(frames[2].find(",120,5,frontend.max_features=120,87.5,") != std::string::npos);
+  CHECK(frames[0].substr(frames[0].size() - 20) == ",diagnostics,restart");
+  CHECK(frames[1].back() == ',');  // no restart: empty
+  CHECK(frames[2].substr(frames[2].size() - 5) == ",warm");
   const auto poses = lines_of(dir / "trajectory.tum");
   REQUIRE(poses.size() == 1);
   std::istringstream pose(poses[0]);

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Warm against cold restarts of an isolated estimator under injected faults (issue 34).
 
-usage: scripts/fault_restarts.py SEQUENCE_DIR [SEQUENCE_DIR ...] [--estimators msckf,okvis,vins]
+usage: scripts/fault_restarts.py SEQUENCE_DIR [SEQUENCE_DIR ...] [--estimators msckf,okvis,vins] [--runs ...]
                                  [--crashes 400,800,1200] [--hang 800] [--out DIR]
                                  [--crvios build/bin/crvios] [--skip-existing]
 
@@ -152,7 +152,9 @@ def main():
     ap.add_argument("--out", default="runs/fault_restarts")
     ap.add_argument("--crvios", default=os.path.join(here, "..", "build", "bin", "crvios"))
     ap.add_argument("--profiles", default=os.path.join(here, "..", "profiles"))
-    ap.add_argument("--skip-existing", action="store_true", help="reuse runs whose summary.json is complete")
+    ap.add_argument("--skip-existing", action="store_true", help="reuse the runs results.json in --out has")
+    ap.add_argument("--runs", default="inproc,iso,crash-warm,crash-cold,hang-warm,hang-cold",
+                    help="which of the runs to make (the tables cover every run in results.json)")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     crash_spec = ",".join("crash@" + c for c in args.crashes.split(","))
@@ -171,6 +173,7 @@ def main():
             plan = [("inproc", prof["inproc"], ""), ("iso", prof["iso"], ""), ("crash-warm", prof["iso"], crash_spec),
                     ("crash-cold", prof["cold"], crash_spec), ("hang-warm", prof["iso"], hang_spec),
                     ("hang-cold", prof["cold"], hang_spec)]
+            plan = [p for p in plan if p[0] in args.runs.split(",")]
             ref_ate = None
             for name, profile, faults in plan:
                 prior = [r for r in results if (r["estimator"], r["sequence"], r["run"]) == (est, seq, name)]

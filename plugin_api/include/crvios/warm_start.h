@@ -64,6 +64,8 @@ extern "C" {
 /* Flags of crvios_warm_state.flags. */
 #define CRVIOS_WARM_START_COVARIANCE_VALID (1u << 0)
 
+/* The pose, velocity and bias fields are crvios_state's, in the same order
+ * and units, on purpose: a host copies an output state field by field. */
 typedef struct crvios_warm_state {
   uint32_t struct_size;
   uint32_t flags; /* CRVIOS_WARM_START_* */

@@ -10,5 +10,6 @@
 #include "calibration_estimate.h"
 #include "status.h"
 #include "types.h"
+#include "warm_start.h"
 
 #endif /* CRVIOS_CRVIOS_H */

@@ -152,9 +152,16 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
     return reset_ ? CRVIOS_TRACKING_DEGRADED : CRVIOS_TRACKING_OK;
   }
 
+  bool has_warm_start() const override { return true; }
+  int32_t warm_start(const crvios::common::plugin::WarmStart& start) override {
+    // The host's covariance, when it has one, sets the prior's sigmas; else the static start's.
+    estimator_->initialize_from(start.state, crvios::common::plugin::start_sigmas(start));
+    return CRVIOS_OK;
+  }
+
   std::optional<StateEstimate> estimate() const override {
     if (!estimator_ || !estimator_->initialized() || last_t_ns_ < 0) return std::nullopt;
-    StateEstimate e{estimator_->newest_state(), std::nullopt};
+    StateEstimate e{estimator_->newest_state(), std::nullopt, std::nullopt};
     e.state.t_ns = last_t_ns_;
     return e;
   }

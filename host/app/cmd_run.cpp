@@ -1,5 +1,5 @@
 // crvios run PROFILE.json --dataset DIR|FILE.bag [--calib camchain-imucam.yaml [--imu imu.yaml] | --calib DIR]
-//     [--out DIR]
+//     [--out DIR] [--start S] [--duration S]
 //     [--groundtruth FILE] [--set id=value]...
 #include <filesystem>
 #include <iostream>
@@ -19,6 +19,9 @@ struct RunArgs {
   std::string calib;
   std::string imu;
   std::vector<std::string> sets;
+  double start_s = 0.0, duration_s = 0.0;
+  CLI::Option* start_option = nullptr;
+  CLI::Option* duration_option = nullptr;
   bool quiet = false;
 };
 
@@ -42,6 +45,8 @@ int run_command(const RunArgs& args) {
   }
   options.kalibr_imu = args.imu;
   options.progress = !args.quiet;
+  if (args.start_option->count() > 0) options.play_window.start_s = args.start_s;
+  if (args.duration_option->count() > 0) options.play_window.duration_s = args.duration_s;
   const crvios::run::RunResult result = crvios::run::run_profile(profile, options);
   const auto& s = result.summary;
   std::cout << "run folder: " << result.out_dir.string() << "\n"
@@ -86,6 +91,11 @@ CRVIOS_COMMAND(10, [](CLI::App& app) -> std::function<int()> {
                   "Ground truth (EuRoC csv or TUM) when the dataset has no state_groundtruth_estimate0");
   sub->add_option("--set", args->sets,
                   "Override a parameter: id=value (estimator) or policy:id=value (a policy's own); repeatable");
+  args->start_option = sub->add_option("--start", args->start_s,
+                  "Play from this many seconds after the first frame: no IMU before the first played frame, as a start "
+                  "in flight (OpenVINS's bag_start)");
+  args->duration_option = sub->add_option("--duration", args->duration_s,
+                  "Play this many seconds from the first played frame (clipped at the end; OpenVINS's bag_durr)");
   sub->add_flag("--quiet", args->quiet, "No progress line");
   return [args] { return run_command(*args); };
 });

@@ -5,7 +5,8 @@
 # crvios_optimization, the one target with Ceres.
 file(GLOB_RECURSE okvis_core_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/frontend/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/backend/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/backend/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/init/*.cpp)
 add_library(okvis_core STATIC ${okvis_core_sources} ${CMAKE_CURRENT_SOURCE_DIR}/src/estimator.cpp)
 target_include_directories(okvis_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -1,8 +1,9 @@
-# Shared optimization library of the optimization-based estimators (vins,
-# okvis): IMU preintegration and factor, reprojection factors, pose manifold,
-# marginalization prior, solver options. The ONLY target that links Ceres:
-# msckf and the policies never link it, so they never load Ceres, glog or
-# gflags (whose never-freed registries LeakSanitizer reports on unload).
+# Shared optimization library of the estimators: IMU preintegration and
+# factor, reprojection factors, pose manifold, marginalization prior, solver
+# options (vins, okvis), and the initializers' alignment and the stereo
+# dynamic initializer (msckf, okvis). The ONLY target that links Ceres: the
+# policies never link it, so they never load Ceres, glog or gflags (whose
+# never-freed registries LeakSanitizer reports on unload).
 # Static and PIC, hidden visibility, like crvios_estimator_common.
 file(GLOB crvios_optimization_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(crvios_optimization STATIC ${crvios_optimization_sources})

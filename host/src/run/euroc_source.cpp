@@ -3,7 +3,13 @@
 namespace crvios::run::detail {
 
 bool EurocSource::next(SensorEvent& out) {
-  if (!dataset_.next(event_, /*load_images=*/false)) return false;
+  for (;;) {
+    if (!dataset_.next(event_, /*load_images=*/false)) return false;
+    if (!range_) break;
+    const int64_t t = event_.kind == dataset::Event::Kind::Imu ? event_.imu.t_ns : event_.frame.t_ns;
+    if (t > range_->end_ns) return false;
+    if (t >= range_->begin_ns) break;
+  }
   if (event_.kind == dataset::Event::Kind::Imu) {
     out.kind = SensorEvent::Kind::Imu;
     out.t_ns = event_.imu.t_ns;

@@ -186,6 +186,17 @@ json ate_json(const fs::path& gt_path, const fs::path& est_path) {
   return out;
 }
 
+json play_window_json(const PlayWindow& window, const PlayRange& range, int64_t first_frame_ns) {
+  json out{{"start_s", window.start_s.value_or(0.0)},
+           {"first_played_frame_offset_s", 1e-9 * static_cast<double>(range.begin_ns - first_frame_ns)},
+           {"begin_t_ns", range.begin_ns},
+           {"end_t_ns", range.end_ns},
+           {"frames", range.frames},
+           {"duration_clipped", range.clipped}};
+  out["duration_s"] = window.duration_s ? json(*window.duration_s) : json(nullptr);
+  return out;
+}
+
 /// Ground truth a sequence holds in memory (a bag's topic), as a file for the ATE.
 fs::path write_groundtruth(const std::vector<dataset::GroundTruthPose>& poses, const fs::path& path) {
   eval::Trajectory trajectory;
@@ -207,6 +218,9 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   const std::unique_ptr<dataset::Sequence> sequence = dataset::open_sequence(options.dataset.string(), open_options);
   dataset::Sequence& data = *sequence;
   const crvios_calibration calibration = data.calibration().to_abi();
+  std::optional<PlayRange> range;
+  if (options.play_window.set())
+    range = resolve_play_window(data.frame_times_ns(), options.play_window, options.dataset.string());
 
   plugin_host::PluginRegistry registry = make_registry(profile);
   ProfilePlugins plugins = create_profile_plugins_or_throw(profile, registry, calibration);
@@ -226,6 +240,7 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   summary["policies"] = json::array();
   for (const auto& p : profile.policies) summary["policies"].push_back(p.plugin);
   summary["dataset"] = options.dataset.string();
+  if (range) summary["play_window"] = play_window_json(options.play_window, *range, data.frame_times_ns().front());
   if (options.kalibr_camchain.empty()) {
     summary["calibration"] = {{"source", "sensor.yaml"}};
     if (!options.calibration_dir.empty()) summary["calibration"]["folder"] = options.calibration_dir.string();
@@ -254,7 +269,7 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
   RunLog log(result.out_dir);
   for (const auto& w : data.warnings()) log.on_message("dataset: " + w);
   const size_t warnings_before = data.warnings().size();
-  Progress progress(data.frame_count(), options.progress && profile.output.progress);
+  Progress progress(range ? range->frames : data.frame_count(), options.progress && profile.output.progress);
   RunObserver observer(log, progress, result.out_dir / "summary.json", summary, options.partial_summary_period_s,
                        options.observer);
 
@@ -262,7 +277,7 @@ RunResult run_profile(const profile::Profile& profile, const RunOptions& options
                 make_player_config(profile, data.camera_rate_hz(), registry, calibration), &observer);
 
   const int64_t cpu_start = process_cpu_ns();
-  detail::EurocSource source(data);
+  detail::EurocSource source(data, range);
   try {
     result.stats = player.run(source);
   } catch (const OutputError& e) {

@@ -20,7 +20,9 @@ Eigen::Matrix<double, 15, 15> InitialUncertainty::covariance(const Eigen::Matrix
 
 EstimatorCore::EstimatorCore(EstimatorOptions options, StereoRig rig)
     : options_(options), rig_(rig), filter_(options.filter, rig), initializer_(options.init),
-      status_(CRVIOS_TRACKING_INITIALIZING) {}
+      status_(CRVIOS_TRACKING_INITIALIZING) {
+  if (options_.dynamic_init) dynamic_.emplace(dynamic_options(options_), rig_.T_i_c0, rig_.T_i_c1);
+}
 
 void EstimatorCore::add_imu(const common::ImuMeasurement& m) {
   recent_.push_back(m);
@@ -35,7 +37,7 @@ void EstimatorCore::add_imu(const common::ImuMeasurement& m) {
   if (filter_.initialized())
     filter_.add_imu(m);
   else
-    initializer_.add(m);
+    add_imu_before_start(m);
 }
 
 Eigen::Matrix3d EstimatorCore::predict_camera_rotation(int64_t t_prev_ns, int64_t t_cur_ns) const {
@@ -52,21 +54,11 @@ void EstimatorCore::initialize(const ImuState& state, const Eigen::Matrix<double
 }
 
 UpdateReport EstimatorCore::process_frame(int64_t t_ns, const std::vector<FeatureMeasurement>& features) {
-  if (!filter_.initialized()) {
-    const std::optional<common::StaticInitResult> init = initializer_.try_initialize();
-    if (!init || init->t_ns > t_ns) {
-      UpdateReport r;
-      r.features_in_frame = static_cast<int>(features.size());
-      last_frame_ns_ = t_ns;
-      return r;
-    }
-    ImuState s;
-    s.t_ns = init->t_ns;
-    s.q_w_i = init->q_w_i;
-    s.b_g = init->bias_gyro;
-    filter_.initialize(s, options_.initial.covariance(s.q_w_i.toRotationMatrix()), init->last);
-    initializer_.clear();
-    last_update_ns_ = t_ns;
+  if (!filter_.initialized() && !try_initialize(t_ns, features)) {
+    UpdateReport r;
+    r.features_in_frame = static_cast<int>(features.size());
+    last_frame_ns_ = t_ns;
+    return r;
   }
   const UpdateReport report = filter_.process_frame(t_ns, features);
   last_frame_ns_ = t_ns;

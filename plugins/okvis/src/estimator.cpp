@@ -1,6 +1,7 @@
 #include "crvios/okvis/estimator.hpp"
 
 #include "backend/window.hpp"
+#include "init/in_motion_start.hpp"
 
 #include <crvios/core/time/cpu_clock.hpp>
 
@@ -25,6 +26,7 @@ struct Estimator::Impl {
   Eigen::Isometry3d T_c1_c0;  ///< from the current extrinsic estimates
   Detector detector;
   common::StaticInitializer static_init;
+  std::unique_ptr<init::InMotionStart> in_motion;  ///< until the first start
   std::vector<common::ImuMeasurement> imu;
   backend::Window window;
   bool initialized = false;
@@ -39,6 +41,13 @@ struct Estimator::Impl {
     T_i_c_calibrated[0] = T_i_c0;
     T_i_c_calibrated[1] = T_i_c1;
     restore_calibration();
+    if (o.dynamic_init) {
+      optimization::DynamicInitOptions d = o.dynamic;
+      d.noise = o.imu_noise;
+      d.gravity = o.gravity;
+      d.focal_px = cam0.focal();
+      in_motion = std::make_unique<init::InMotionStart>(d, o.init_tracker, cam0, cam1, T_i_c0, T_i_c1);
+    }
   }
 
   /// The extrinsic blocks back at the given calibration.
@@ -83,14 +92,14 @@ struct Estimator::Impl {
   }
 
   void start(const common::NavState& s, std::array<ImageFeatures, 2> images, double sigma_tilt, double sigma_v,
-             FrameReport& rep) {
+             FrameReport& rep, double sigma_bg = 0.01, double sigma_ba = 0.1) {
     window.clear();
     auto f = std::make_unique<Frame>();
     f->set_nav_state(s);
     f->keyframe = true;
     f->images = std::move(images);
     window.frames.push_back(std::move(f));
-    window.priors.push_back(backend::initial_prior(window.newest(), sigma_tilt, sigma_v, 0.01, 0.1));
+    window.priors.push_back(backend::initial_prior(window.newest(), sigma_tilt, sigma_v, sigma_bg, sigma_ba));
     if (options.estimate_extrinsics) {
       // A restart also restarts the calibration: an extrinsic estimate may
       // be what failed.
@@ -286,7 +295,9 @@ Estimator::~Estimator() = default;
 void Estimator::add_imu(const common::ImuMeasurement& m) {
   if (!impl_->imu.empty() && m.t_ns <= impl_->imu.back().t_ns) return;  // out of order: the host guarantees order
   impl_->imu.push_back(m);
-  if (!impl_->initialized) impl_->static_init.add(m);
+  if (impl_->initialized) return;
+  impl_->static_init.add(m);
+  if (impl_->in_motion) impl_->in_motion->add_imu(m);
 }
 
 void Estimator::set_max_features(int n) {
@@ -312,13 +323,21 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
   if (!s.initialized) {
     s.trim_imu(t_ns);
     const std::optional<common::StaticInitResult> init = s.static_init.try_initialize();
-    if (!init) return rep;
-    common::NavState state;
-    state.t_ns = t_ns;
-    state.q_w_i = init->q_w_i;
-    state.b_g = init->bias_gyro;
-    s.start(state, std::move(images), 0.02, init->forced ? 1.0 : 0.05, rep);
+    if (init) {
+      common::NavState state;
+      state.t_ns = t_ns;
+      state.q_w_i = init->q_w_i;
+      state.b_g = init->bias_gyro;
+      s.start(state, std::move(images), 0.02, init->forced ? 1.0 : 0.05, rep);
+    } else {
+      const std::optional<optimization::DynamicInitResult> moving =
+          s.in_motion ? s.in_motion->add_frame(t_ns, cam0, cam1) : std::nullopt;
+      if (!moving) return rep;
+      const init::PriorSigmas sigma = init::prior_sigmas(moving->covariance);
+      s.start(moving->state, std::move(images), sigma.tilt, sigma.velocity, rep, sigma.gyro_bias, sigma.accel_bias);
+    }
     s.static_init.clear();
+    s.in_motion.reset();
     rep.initialized_now = true;
     rep.matching_ns = core::thread_cpu_ns() - c1;
     rep.window_states = 1;

@@ -106,7 +106,6 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
     o.imu_noise.accel_random_walk = scale * imu.accel_random_walk;
     o.gravity = imu.gravity_magnitude;
     o.init.gravity = imu.gravity_magnitude;
-    o.init.force_after_s = 3.0;
     try {
       estimator_ = std::make_unique<crvios::okvis::Estimator>(o, rig().cam0, *rig().cam1, rig().T_i_c0, rig().T_i_c1);
     } catch (const std::invalid_argument& e) {

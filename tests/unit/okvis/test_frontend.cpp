@@ -315,3 +315,49 @@ TEST_CASE("okvis online extrinsics: a rotated camera-IMU calibration is pulled b
     }
   }
 }
+
+TEST_CASE("okvis started in motion: the dynamic initializer gives the first pose within 1.5 s") {
+  // The rendered sequence from 2.3 s on, with no IMU before: a start in
+  // flight (the rig left its rest at 2 s). The static initializer never
+  // sees a still window; the window starts from the shared dynamic one.
+  const Sequence& s = sequence();
+  okvis::EstimatorOptions o;
+  o.imu_noise = optimization::ImuNoise::from_abi(s.abi.imu);
+  o.gravity = s.abi.imu.gravity_magnitude;
+  o.init.gravity = o.gravity;
+  o.dynamic.gravity = o.gravity;
+  okvis::Estimator estimator(o, s.rig.cam0, *s.rig.cam1, s.rig.T_i_c0, s.rig.T_i_c1);
+  int64_t t_first = -1;
+  for (const dataset::Event& e : s.events)
+    if (e.kind == dataset::Event::Kind::Frame) {
+      t_first = e.frame.t_ns;
+      break;
+    }
+  const int64_t t_start = t_first + 2'300'000'000LL;
+  double first_pose_s = -1.0;
+  int resets = 0;
+  for (const dataset::Event& e : s.events) {
+    const int64_t t = e.kind == dataset::Event::Kind::Imu ? e.imu.t_ns : e.frame.t_ns;
+    if (t < t_start) continue;
+    if (e.kind == dataset::Event::Kind::Imu) {
+      estimator.add_imu({e.imu.t_ns, e.imu.gyro_i, e.imu.accel_i});
+      continue;
+    }
+    const okvis::FrameReport r = estimator.process_frame(e.frame.t_ns, e.frame.images[0], e.frame.images[1]);
+    resets += r.reset ? 1 : 0;
+    if (r.initialized_now) first_pose_s = 1e-9 * static_cast<double>(e.frame.t_ns - t_start);
+  }
+  MESSAGE("okvis in motion: first pose " << first_pose_s << " s after the start");
+  REQUIRE(estimator.initialized());
+  CHECK(first_pose_s <= 1.5);
+  CHECK(resets == 0);
+  // The newest velocity against the truth's, both in the body frame.
+  const common::NavState now = estimator.newest_state();
+  const double dt = 0.02;
+  const Eigen::Isometry3d T0 = T_w_i_at(s, now.t_ns - static_cast<int64_t>(dt * 1e9));
+  const Eigen::Isometry3d T1 = T_w_i_at(s, now.t_ns);
+  const Eigen::Vector3d v_true_b = T1.linear().transpose() * (T1.translation() - T0.translation()) / dt;
+  const Eigen::Vector3d v_est_b = now.q_w_i.toRotationMatrix().transpose() * now.v_w_i;
+  MESSAGE("velocity at the end: " << v_est_b.transpose() << " estimated, " << v_true_b.transpose() << " true (body)");
+  CHECK((v_est_b - v_true_b).norm() < 0.1 + 0.1 * v_true_b.norm());
+}

@@ -15,19 +15,8 @@
 
 namespace crvios::vins::init {
 
-/// Gyro bias minimizing sum_k || Log( dR_k(b)^T R_c0_b[k-1]^T R_c0_b[k] ) ||^2
-/// with dR_k(b) = dR_k Exp(J_k (b - b_bar_k)), J_k = d_theta_d_bg: Gauss-
-/// Newton with the Jacobian J_k (the small-angle step of VINS-Mono's
-/// solveGyroscopeBias), at most three steps, every preintegration
-/// repropagated at (b, accel 0) after each (so that J_k and dR_k are
-/// those at the estimate and the next step is exact to first order).
-/// Returns nullopt (and a reason) when the rotations do not observe the bias
-/// (singular normal matrix) or the result is not finite; the preintegrations
-/// are then wherever the last step left them.
-/// Precondition: R_c0_b.size() == preintegrations.size() >= 2.
-std::optional<Eigen::Vector3d> estimate_gyro_bias(const std::vector<Eigen::Matrix3d>& R_c0_b,
-                                                  const std::vector<optimization::ImuPreintegration*>& preintegrations,
-                                                  std::string& reason);
+// The gyro bias comes first, from the shared estimate_gyro_bias
+// (crvios/optimization/gyro_bias_alignment.hpp).
 
 struct Alignment {
   double scale = 0.0;                        ///< metric / SfM units

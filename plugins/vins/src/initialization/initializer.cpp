@@ -1,6 +1,7 @@
 // initialize(): the checks of the call, the IMU excitation test, then SfM,
 // gyro bias, linear alignment, and the result in the gravity-aligned world.
 #include "alignment.hpp"
+#include <crvios/optimization/gyro_bias_alignment.hpp>
 #include "sfm.hpp"
 
 #include <crvios/core/geometry/so3.hpp>
@@ -127,7 +128,7 @@ std::optional<InitResult> initialize(std::vector<InitFrame>& frames, const Eigen
     return std::nullopt;
   };
 
-  const std::optional<Eigen::Vector3d> b_g = init::estimate_gyro_bias(R_c0_b, preintegrations, reason);
+  const std::optional<Eigen::Vector3d> b_g = optimization::estimate_gyro_bias(R_c0_b, preintegrations, reason);
   if (!b_g) return fail();
   const std::optional<init::Alignment> alignment =
       init::align_visual_inertial(R_c0_b, sfm->p_c0_c, preintegrations, T_i_c.translation(), options, reason);

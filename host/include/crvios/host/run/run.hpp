@@ -9,6 +9,7 @@
 #include <string>
 
 #include "crvios/host/profile/profile.hpp"
+#include "crvios/host/run/play_window.hpp"
 #include "crvios/host/run/player.hpp"
 
 namespace crvios::run {
@@ -25,6 +26,8 @@ struct RunOptions {
   /// A folder of EuRoC sensor.yaml files instead of the dataset's own (a
   /// bag has none; dataset::OpenOptions::calibration_dir).
   std::filesystem::path calibration_dir;
+  /// Only part of the sequence (--start, --duration; play_window.hpp).
+  PlayWindow play_window;
   bool progress = true;  ///< allow the progress line (still only on a terminal)
   double partial_summary_period_s = 2.0;  ///< wall seconds between partial summary.json writes
   /// Told everything the run log is told, after it (on the player's

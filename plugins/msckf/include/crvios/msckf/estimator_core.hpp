@@ -1,14 +1,16 @@
-// The msckf estimator without images: IMU input, static initialization, the
-// filter, the gyro prediction for the front-end and the tracking status. The
+// The msckf estimator without images: IMU input, initialization (static at
+// rest, dynamic in motion: initialization.cpp), the filter, the gyro prediction for the front-end and the tracking status. The
 // plugin feeds it the front-end's features; tests feed it synthetic ones.
 #pragma once
 
 #include <crvios/common/imu/static_init.hpp>
 #include <crvios/msckf/filter.hpp>
+#include <crvios/optimization/dynamic_init.hpp>
 
 #include <cstdint>
 #include <deque>
 #include <optional>
+#include <string>
 
 namespace crvios::msckf {
 
@@ -29,9 +31,16 @@ struct EstimatorOptions {
   FilterConfig filter;
   common::StaticInitOptions init;
   InitialUncertainty initial;
+  /// The in-motion start (its noise and focal_px are the filter's, set by
+  /// EstimatorCore); tried on every frame the static initializer refuses.
+  bool dynamic_init = true;
+  optimization::DynamicInitOptions dynamic;
   int min_features_ok = 10;         ///< fewer in a frame: DEGRADED
   double max_seconds_without_update = 1.5;  ///< longer: DEGRADED
 };
+
+/// options.dynamic with the filter's IMU noise, gravity and focal length.
+optimization::DynamicInitOptions dynamic_options(const EstimatorOptions& options);
 
 /// Tracking status values are the ABI's CRVIOS_TRACKING_*.
 class EstimatorCore {
@@ -45,7 +54,8 @@ class EstimatorCore {
   Eigen::Matrix3d predict_camera_rotation(int64_t t_prev_ns, int64_t t_cur_ns) const;
 
   /// Processes one frame's features. Before initialization this tries to
-  /// initialize (the frame then becomes the first clone).
+  /// initialize, static first, then dynamic (the frame then becomes the
+  /// first clone).
   UpdateReport process_frame(int64_t t_ns, const std::vector<FeatureMeasurement>& features);
 
   /// Starts directly from a known state (tests, or an outside initializer).
@@ -57,12 +67,23 @@ class EstimatorCore {
   const Filter& filter() const { return filter_; }
   Filter& filter() { return filter_; }
   const EstimatorOptions& options() const { return options_; }
+  /// How the filter started: "" before, "static" or "dynamic".
+  const std::string& init_kind() const { return init_kind_; }
+  /// Why the dynamic initializer refused its latest window.
+  std::string dynamic_init_rejection() const { return dynamic_ ? dynamic_->last_rejection() : std::string(); }
 
  private:
+  /// Tries both initializers at frame t_ns (initialization.cpp); true when
+  /// the filter is initialized.
+  bool try_initialize(int64_t t_ns, const std::vector<FeatureMeasurement>& features);
+  void add_imu_before_start(const common::ImuMeasurement& m);
+
   EstimatorOptions options_;
   StereoRig rig_;
   Filter filter_;
   common::StaticInitializer initializer_;
+  std::optional<optimization::DynamicInitializer> dynamic_;
+  std::string init_kind_;
   std::vector<common::ImuMeasurement> recent_;  ///< a few seconds, for the gyro prediction
   uint32_t status_;
   int64_t last_frame_ns_ = -1;

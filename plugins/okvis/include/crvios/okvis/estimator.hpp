@@ -11,9 +11,11 @@
 
 #include <crvios/common/imu/nav_state.hpp>
 #include <crvios/common/imu/propagation.hpp>
+#include <crvios/common/frontend/stereo_tracker.hpp>
 #include <crvios/common/imu/static_init.hpp>
 #include <crvios/core/camera/camera_model.hpp>
 #include <crvios/okvis/keypoints.hpp>
+#include <crvios/optimization/dynamic_init.hpp>
 #include <crvios/optimization/imu_preintegration.hpp>
 
 #include <Eigen/Geometry>
@@ -45,6 +47,13 @@ struct EstimatorOptions {
   optimization::ImuNoise imu_noise;
   double gravity = 9.81;
   common::StaticInitOptions init;
+  /// The start in motion, tried on every frame the static initializer
+  /// refuses: the shared dynamic initializer (its noise, gravity and focal
+  /// length are imu_noise, gravity and cam0's) on the shared KLT stereo
+  /// tracker, which runs only until the window starts (src/init/).
+  bool dynamic_init = true;
+  optimization::DynamicInitOptions dynamic;
+  common::TrackerParams init_tracker;
   /// Failure: fewer matched landmarks than this in min_tracked_frames
   /// frames in a row, a non-finite state, implausible biases.
   int min_tracked = 8;

@@ -19,7 +19,10 @@ struct StaticInitOptions {
   double max_gravity_error = 0.5; ///< m/s^2 between |mean accel| and gravity
   double gravity = 9.81;
   /// After this many seconds of samples without a static window, initialize
-  /// from the latest window anyway (a start in motion); 0 never does.
+  /// from the latest window anyway with a loose attitude; 0 (the default)
+  /// never does. Not the in-motion path of the stereo estimators, which is
+  /// the dynamic initializer (crvios/optimization/dynamic_init.hpp); only the
+  /// mono glue example uses it.
   double force_after_s = 0.0;
 };
 

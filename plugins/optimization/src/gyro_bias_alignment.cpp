@@ -1,5 +1,5 @@
-// Gyro bias from the SfM rotations (VINS-Mono Sec. V-B-1).
-#include "alignment.hpp"
+// Gyro bias from visual rotations (VINS-Mono Sec. V-B-1).
+#include "crvios/optimization/gyro_bias_alignment.hpp"
 
 #include <crvios/core/geometry/so3.hpp>
 
@@ -7,11 +7,11 @@
 #include <algorithm>
 #include <cmath>
 
-namespace crvios::vins::init {
+namespace crvios::optimization {
 
-std::optional<Eigen::Vector3d> estimate_gyro_bias(const std::vector<Eigen::Matrix3d>& R_c0_b,
-                                                  const std::vector<optimization::ImuPreintegration*>& preintegrations,
-                                                  std::string& reason) {
+std::optional<Eigen::Vector3d> estimate_gyro_bias(const std::vector<Eigen::Matrix3d>& R_r_b,
+                                                  const std::vector<ImuPreintegration*>& preintegrations,
+                                                  std::string& reason, Links links) {
   // Steps beyond the first only remove what the first-order correction
   // missed; with repropagation in between the second is already ~1e-6 rad/s.
   constexpr int kMaxSteps = 3;
@@ -21,11 +21,11 @@ std::optional<Eigen::Vector3d> estimate_gyro_bias(const std::vector<Eigen::Matri
     Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
     Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
     for (std::size_t k = 1; k < preintegrations.size(); ++k) {
-      const optimization::ImuPreintegration& pre = *preintegrations[k];
+      const ImuPreintegration& pre = *preintegrations[k];
       const Eigen::Matrix3d J = pre.d_theta_d_bg();
       const Eigen::Matrix3d dR_b =
           pre.delta().q.toRotationMatrix() * core::exp_so3(J * (b_g - pre.linearization_bias().gyro));
-      const Eigen::Matrix3d R_bi_bj = R_c0_b[k - 1].transpose() * R_c0_b[k];
+      const Eigen::Matrix3d R_bi_bj = R_r_b[links == Links::FromFirst ? 0 : k - 1].transpose() * R_r_b[k];
       const Eigen::Vector3d e = core::log_so3(dR_b.transpose() * R_bi_bj);
       H += J.transpose() * J;
       rhs += J.transpose() * e;
@@ -42,7 +42,7 @@ std::optional<Eigen::Vector3d> estimate_gyro_bias(const std::vector<Eigen::Matri
       reason = "alignment: gyro bias not finite";
       return std::nullopt;
     }
-    optimization::ImuBias bias;
+    ImuBias bias;
     bias.gyro = b_g;
     for (std::size_t k = 1; k < preintegrations.size(); ++k) preintegrations[k]->repropagate(bias);
     if (delta.norm() < kConverged) break;
@@ -50,4 +50,4 @@ std::optional<Eigen::Vector3d> estimate_gyro_bias(const std::vector<Eigen::Matri
   return b_g;
 }
 
-}  // namespace crvios::vins::init
+}  // namespace crvios::optimization

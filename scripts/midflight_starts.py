@@ -126,6 +126,7 @@ def main():
     ap.add_argument("--mono-bound", type=float, default=3.0)
     ap.add_argument("--max-ratio", type=float, default=1.5)
     ap.add_argument("--jobs", type=int, default=1, help="runs at a time")
+    ap.add_argument("--report-only", action="store_true", help="no runs: the table from the runs already in OUT")
     args = ap.parse_args()
     profiles = args.profile or [os.path.join(ROOT, "profiles", p + ".json") for p in ("msckf", "okvis", "vins")]
 
@@ -152,6 +153,8 @@ def main():
         return run(args.crvios, profile, dataset, folder(*task), start, None if start is None else args.window)
 
     failed = []
+    if args.report_only:
+        tasks = []
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         futures = {pool.submit(do, t): t for t in tasks}
         for n, fut in enumerate(concurrent.futures.as_completed(futures), 1):

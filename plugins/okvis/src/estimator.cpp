@@ -3,6 +3,7 @@
 #include "backend/window.hpp"
 #include "init/in_motion_start.hpp"
 
+#include <crvios/common/geometry/cv_pose.hpp>
 #include <crvios/core/time/cpu_clock.hpp>
 
 #include <opencv2/calib3d.hpp>
@@ -156,15 +157,7 @@ struct Estimator::Impl {
     for (int i : inliers) keep[static_cast<size_t>(i)] = 1;
     for (size_t i = 0; i < object.size(); ++i)
       if (!keep[i]) f0.landmark[static_cast<size_t>(index[i])] = 0;
-    cv::Mat R_cv;
-    cv::Rodrigues(rvec, R_cv);
-    Eigen::Matrix3d R;
-    Eigen::Vector3d t;
-    cv::cv2eigen(R_cv, R);
-    cv::cv2eigen(tvec, t);
-    Eigen::Isometry3d T_c0_w = Eigen::Isometry3d::Identity();
-    T_c0_w.linear() = R;
-    T_c0_w.translation() = t;
+    const Eigen::Isometry3d T_c0_w = common::isometry_from_rvec_tvec(rvec, tvec);
     const Eigen::Isometry3d T_c1_w = T_c1_c0 * T_c0_w;
     ImageFeatures& f1 = f.images[1];
     const double limit = 2.0 * options.ransac_px;

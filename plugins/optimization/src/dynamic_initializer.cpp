@@ -303,6 +303,16 @@ std::optional<DynamicInitResult> DynamicInitializer::attempt(const std::vector<c
     reason = fmt("IMU residual: mean chi-square", imu_chi2, "per factor, above", options_.max_imu_chi2);
     return std::nullopt;
   }
+  // The motion gate again on the adjusted positions: the PnP poses of a rig
+  // at rest jitter by centimetres with noisy far points, these do not.
+  double adjusted_reach_m = 0.0;
+  for (size_t k = 1; k < n; ++k)
+    adjusted_reach_m = std::max(adjusted_reach_m, (pose_position(a.pose[k].data()) - pose_position(a.pose[0].data())).norm());
+  if (adjusted_reach_m < options_.min_translation_m) {
+    reason = fmt("too little motion: after the adjustment the IMU moved", adjusted_reach_m, "m from its first position, below",
+                 options_.min_translation_m);
+    return std::nullopt;
+  }
   const common::NavState newest = nav_state_from_blocks(frames[n - 1].t_ns, a.pose[n - 1].data(), a.speed_bias[n - 1].data());
   if (!newest.q_w_i.coeffs().allFinite() || !newest.v_w_i.allFinite() || !newest.b_g.allFinite() ||
       !newest.b_a.allFinite()) {

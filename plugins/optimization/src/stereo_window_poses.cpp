@@ -2,10 +2,10 @@
 // stereo points and 3D-2D PnP (dynamic_init.hpp).
 #include "crvios/optimization/dynamic_init.hpp"
 
+#include <crvios/common/geometry/cv_pose.hpp>
 #include <crvios/common/triangulation/inverse_depth.hpp>
 
 #include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 
 #include <sstream>
 
@@ -79,15 +79,7 @@ std::optional<WindowPoses> stereo_window_poses(const std::vector<WindowFrame>& f
       return std::nullopt;
     }
     out.min_inliers = std::min(out.min_inliers, static_cast<int>(inliers.size()));
-    cv::Mat R_cv;
-    cv::Rodrigues(rvec, R_cv);
-    Eigen::Matrix3d R_c_r;
-    Eigen::Vector3d t_c_r;
-    cv::cv2eigen(R_cv, R_c_r);
-    cv::cv2eigen(tvec, t_c_r);
-    Eigen::Isometry3d T_c_r = Eigen::Isometry3d::Identity();
-    T_c_r.linear() = R_c_r;
-    T_c_r.translation() = t_c_r;
+    const Eigen::Isometry3d T_c_r = common::isometry_from_rvec_tvec(rvec, tvec);
     if (!T_c_r.matrix().allFinite()) {
       reason = "non-finite PnP pose";
       return std::nullopt;

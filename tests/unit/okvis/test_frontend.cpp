@@ -56,6 +56,15 @@ const dataset::Frame& frame_at(const Sequence& s, double t_s) {
   throw std::runtime_error("no frame at " + std::to_string(t_s));
 }
 
+/// The estimator's options with the sequence's IMU calibration.
+okvis::EstimatorOptions estimator_options(const Sequence& s) {
+  okvis::EstimatorOptions o;
+  o.imu_noise = optimization::ImuNoise::from_abi(s.abi.imu);
+  o.gravity = s.abi.imu.gravity_magnitude;
+  o.init.gravity = o.gravity;
+  return o;
+}
+
 Eigen::Isometry3d T_w_i_at(const Sequence& s, int64_t t_ns) {
   const auto it = std::min_element(s.groundtruth.begin(), s.groundtruth.end(), [&](const auto& a, const auto& b) {
     return std::llabs(a.t_ns - t_ns) < std::llabs(b.t_ns - t_ns);
@@ -229,11 +238,7 @@ TEST_CASE("okvis front-end: stereo matches triangulate, projection matching find
 
 TEST_CASE("okvis keyframes: one at the start, none more at rest, then a steady share in motion") {
   const Sequence& s = sequence();
-  okvis::EstimatorOptions o;
-  o.imu_noise = optimization::ImuNoise::from_abi(s.abi.imu);
-  o.gravity = s.abi.imu.gravity_magnitude;
-  o.init.gravity = o.gravity;
-  okvis::Estimator estimator(o, s.rig.cam0, *s.rig.cam1, s.rig.T_i_c0, s.rig.T_i_c1);
+  okvis::Estimator estimator(estimator_options(s), s.rig.cam0, *s.rig.cam1, s.rig.T_i_c0, s.rig.T_i_c1);
   int64_t t_first = -1;
   int keyframes_rest = 0, keyframes_motion = 0, frames_motion = 0, resets = 0;
   for (const dataset::Event& e : s.events) {
@@ -285,10 +290,7 @@ TEST_CASE("okvis online extrinsics: a rotated camera-IMU calibration is pulled b
   };
   for (const bool estimate : {true, false}) {
     CAPTURE(estimate);
-    okvis::EstimatorOptions o;
-    o.imu_noise = optimization::ImuNoise::from_abi(s.abi.imu);
-    o.gravity = s.abi.imu.gravity_magnitude;
-    o.init.gravity = o.gravity;
+    okvis::EstimatorOptions o = estimator_options(s);
     o.estimate_extrinsics = estimate;
     okvis::Estimator estimator(o, s.rig.cam0, *s.rig.cam1, T_i_c0, T_i_c1);
     int resets = 0;
@@ -321,12 +323,7 @@ TEST_CASE("okvis started in motion: the dynamic initializer gives the first pose
   // flight (the rig left its rest at 2 s). The static initializer never
   // sees a still window; the window starts from the shared dynamic one.
   const Sequence& s = sequence();
-  okvis::EstimatorOptions o;
-  o.imu_noise = optimization::ImuNoise::from_abi(s.abi.imu);
-  o.gravity = s.abi.imu.gravity_magnitude;
-  o.init.gravity = o.gravity;
-  o.dynamic.gravity = o.gravity;
-  okvis::Estimator estimator(o, s.rig.cam0, *s.rig.cam1, s.rig.T_i_c0, s.rig.T_i_c1);
+  okvis::Estimator estimator(estimator_options(s), s.rig.cam0, *s.rig.cam1, s.rig.T_i_c0, s.rig.T_i_c1);
   int64_t t_first = -1;
   for (const dataset::Event& e : s.events)
     if (e.kind == dataset::Event::Kind::Frame) {

@@ -5,7 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <fstream>
+#include <optional>
 
 #include "crvios/host/error.hpp"
 #include "crvios/host/profile/profile.hpp"

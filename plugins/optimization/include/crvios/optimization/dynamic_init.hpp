@@ -59,8 +59,9 @@ struct DynamicInitOptions {
   int min_frames = 8;            ///< fewer frames in the span: wait
   int max_frames = 30;           ///< more: the oldest are dropped
   int min_points = 20;           ///< PnP inliers every frame must have
-  /// Largest distance of the IMU from its first position in the window (PnP
-  /// poses); less: degenerate (at rest, or rotating in place).
+  /// Largest distance of the IMU from its first position in the window, of
+  /// the PnP poses and again after the adjustment; less: degenerate (at rest,
+  /// or rotating in place).
   double min_translation_m = 0.05;
   double gravity = 9.81;         ///< m/s^2, the calibrated magnitude
   double max_gravity_error = 1.0;   ///< m/s^2 between |g| of the linear alignment and gravity (VINS-Mono's bound)

@@ -172,7 +172,14 @@ def main():
             with open(profile) as f:
                 cameras = json.load(f).get("dataset", {}).get("cameras", 2)
             bound = args.mono_bound if cameras == 1 else args.stereo_bound
-            rest = read_tum(os.path.join(folder(dataset, profile, None), "trajectory.tum"))
+            rest_dir = folder(dataset, profile, None)
+            rest = []
+            if os.path.exists(os.path.join(rest_dir, "summary.json")):
+                with open(os.path.join(rest_dir, "summary.json")) as f:
+                    if json.load(f).get("status") == "completed":
+                        rest = read_tum(os.path.join(rest_dir, "trajectory.tum"))
+            if not rest:
+                continue  # no reference (yet)
             for s in points:
                 out = folder(dataset, profile, s)
                 summary_path = os.path.join(out, "summary.json")
@@ -180,6 +187,8 @@ def main():
                     continue
                 with open(summary_path) as f:
                     summary = json.load(f)
+                if summary.get("status") != "completed":
+                    continue  # still running, or stopped
                 begin = summary["play_window"]["begin_t_ns"]
                 end = begin + round(args.window * 1e9)
                 poses = read_tum(os.path.join(out, "trajectory.tum"))

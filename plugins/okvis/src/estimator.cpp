@@ -1,7 +1,9 @@
 #include "crvios/okvis/estimator.hpp"
 
 #include "backend/window.hpp"
+#include "init/in_motion_start.hpp"
 
+#include <crvios/common/geometry/cv_pose.hpp>
 #include <crvios/core/time/cpu_clock.hpp>
 
 #include <opencv2/calib3d.hpp>
@@ -26,6 +28,7 @@ struct Estimator::Impl {
   Eigen::Isometry3d T_c1_c0;  ///< from the current extrinsic estimates
   Detector detector;
   common::StaticInitializer static_init;
+  std::unique_ptr<init::InMotionStart> in_motion;  ///< until the first start
   std::vector<common::ImuMeasurement> imu;
   backend::Window window;
   bool initialized = false;
@@ -42,6 +45,13 @@ struct Estimator::Impl {
     T_i_c_calibrated[0] = T_i_c0;
     T_i_c_calibrated[1] = T_i_c1;
     restore_calibration();
+    if (o.dynamic_init) {
+      optimization::DynamicInitOptions d = o.dynamic;
+      d.noise = o.imu_noise;
+      d.gravity = o.gravity;
+      d.focal_px = cam0.focal();
+      in_motion = std::make_unique<init::InMotionStart>(d, o.init_tracker, cam0, cam1, T_i_c0, T_i_c1);
+    }
   }
 
   /// The extrinsic blocks back at the given calibration.
@@ -169,15 +179,7 @@ struct Estimator::Impl {
     for (int i : inliers) keep[static_cast<size_t>(i)] = 1;
     for (size_t i = 0; i < object.size(); ++i)
       if (!keep[i]) f0.landmark[static_cast<size_t>(index[i])] = 0;
-    cv::Mat R_cv;
-    cv::Rodrigues(rvec, R_cv);
-    Eigen::Matrix3d R;
-    Eigen::Vector3d t;
-    cv::cv2eigen(R_cv, R);
-    cv::cv2eigen(tvec, t);
-    Eigen::Isometry3d T_c0_w = Eigen::Isometry3d::Identity();
-    T_c0_w.linear() = R;
-    T_c0_w.translation() = t;
+    const Eigen::Isometry3d T_c0_w = common::isometry_from_rvec_tvec(rvec, tvec);
     const Eigen::Isometry3d T_c1_w = T_c1_c0 * T_c0_w;
     ImageFeatures& f1 = f.images[1];
     const double limit = 2.0 * options.ransac_px;
@@ -308,7 +310,9 @@ Estimator::~Estimator() = default;
 void Estimator::add_imu(const common::ImuMeasurement& m) {
   if (!impl_->imu.empty() && m.t_ns <= impl_->imu.back().t_ns) return;  // out of order: the host guarantees order
   impl_->imu.push_back(m);
-  if (!impl_->initialized && !impl_->warm) impl_->static_init.add(m);
+  if (impl_->initialized || impl_->warm) return;
+  impl_->static_init.add(m);
+  if (impl_->in_motion) impl_->in_motion->add_imu(m);
 }
 
 void Estimator::initialize_from(const common::NavState& state, const common::StartSigmas& sigmas) {
@@ -352,13 +356,21 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
   if (!s.initialized) {
     s.trim_imu(t_ns);
     const std::optional<common::StaticInitResult> init = s.static_init.try_initialize();
-    if (!init) return rep;
-    common::NavState state;
-    state.t_ns = t_ns;
-    state.q_w_i = init->q_w_i;
-    state.b_g = init->bias_gyro;
-    s.start(state, std::move(images), 0.02, init->forced ? 1.0 : 0.05, rep);
+    if (init) {
+      common::NavState state;
+      state.t_ns = t_ns;
+      state.q_w_i = init->q_w_i;
+      state.b_g = init->bias_gyro;
+      s.start(state, std::move(images), 0.02, init->forced ? 1.0 : 0.05, rep);
+    } else {
+      const std::optional<optimization::DynamicInitResult> moving =
+          s.in_motion ? s.in_motion->add_frame(t_ns, cam0, cam1) : std::nullopt;
+      if (!moving) return rep;
+      const common::StartSigmas sigma = common::start_sigmas_from_covariance(moving->covariance);
+      s.start(moving->state, std::move(images), sigma.tilt, sigma.velocity, rep, sigma.gyro_bias, sigma.accel_bias);
+    }
     s.static_init.clear();
+    s.in_motion.reset();
     rep.initialized_now = true;
     rep.matching_ns = core::thread_cpu_ns() - c1;
     rep.window_states = 1;

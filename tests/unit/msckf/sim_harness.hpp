@@ -7,6 +7,7 @@
 #include <crvios/test_support/motion.hpp>
 #include <crvios/test_support/scoring.hpp>
 #include <crvios/host/calibration.hpp>
+#include <crvios/msckf/estimator_core.hpp>
 #include <crvios/msckf/filter.hpp>
 
 #include <Eigen/Geometry>
@@ -100,6 +101,19 @@ class FeatureSim {
   std::map<int, Track> tracks_;
   uint64_t next_id_ = 1;
 };
+
+/// Starts `core` at the true state of the trajectory at the sample m, with
+/// the options' initial covariance (tests that start from the truth).
+inline void initialize_at_truth(crvios::msckf::EstimatorCore& core, const Trajectory& traj,
+                                const crvios::msckf::EstimatorOptions& options, const crvios::common::ImuMeasurement& m) {
+  const TruthSample s0 = traj.at(1e-9 * static_cast<double>(m.t_ns));
+  crvios::msckf::ImuState st;
+  st.t_ns = m.t_ns;
+  st.q_w_i = Eigen::Quaterniond(s0.R_w_i);
+  st.p_w_i = s0.p_w_i;
+  st.v_w_i = s0.v_w_i;
+  core.initialize(st, options.initial.covariance(s0.R_w_i), m);
+}
 
 inline crvios::msckf::StereoRig euroc_rig() {
   const crvios::Calibration c = crvios::Calibration::euroc();

@@ -115,13 +115,7 @@ RunResult run(const RunOptions& o) {
       next_frame += frame_period;
     }
     if (o.true_init && !core.initialized() && m.t_ns >= init_ns) {
-      const msckf_test::TruthSample s0 = traj.at(1e-9 * static_cast<double>(m.t_ns));
-      crvios::msckf::ImuState st;
-      st.t_ns = m.t_ns;
-      st.q_w_i = Eigen::Quaterniond(s0.R_w_i);
-      st.p_w_i = s0.p_w_i;
-      st.v_w_i = s0.v_w_i;
-      core.initialize(st, opt.initial.covariance(s0.R_w_i), m);
+      msckf_test::initialize_at_truth(core, traj, opt, m);
       continue;
     }
     core.add_imu(m);

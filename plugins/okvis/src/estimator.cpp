@@ -21,6 +21,17 @@ namespace crvios::okvis {
 using backend::Frame;
 using backend::Landmark;
 
+namespace {
+
+/// What a camera not detected in a frame holds: no keypoints.
+ImageFeatures no_features() {
+  ImageFeatures none;
+  none.descriptors = cv::Mat(0, kDescriptorBytes, CV_8U);
+  return none;
+}
+
+}  // namespace
+
 struct Estimator::Impl {
   EstimatorOptions options;
   backend::Rig rig;
@@ -153,9 +164,10 @@ struct Estimator::Impl {
     return out;
   }
 
-  /// 3D-2D RANSAC on the cam0 matches; the cam1 matches are checked against
-  /// its pose. Unlinks the outliers.
-  void reject_outliers(Frame& f) {
+  /// 3D-2D RANSAC on the cam0 matches. Unlinks the outliers and returns
+  /// the RANSAC pose T_c0_w, none when there are too few matches or
+  /// inliers (the matches are then left as they are).
+  std::optional<Eigen::Isometry3d> reject_outliers(Frame& f) {
     ImageFeatures& f0 = f.images[0];
     std::vector<cv::Point3d> object;
     std::vector<cv::Point2d> image;
@@ -168,18 +180,23 @@ struct Estimator::Impl {
       image.emplace_back(x.x(), x.y());
       index.push_back(static_cast<int>(k));
     }
-    if (object.size() < 8) return;
+    if (object.size() < 8) return std::nullopt;
     cv::Mat rvec, tvec;
     std::vector<int> inliers;
     const bool ok = cv::solvePnPRansac(object, image, cv::Mat::eye(3, 3, CV_64F), cv::noArray(), rvec, tvec, false,
                                        100, static_cast<float>(options.ransac_px / rig.cam[0]->focal()), 0.99,
                                        inliers, cv::SOLVEPNP_AP3P);
-    if (!ok || inliers.size() < std::max<size_t>(6, object.size() * 3 / 10)) return;
+    if (!ok || inliers.size() < std::max<size_t>(6, object.size() * 3 / 10)) return std::nullopt;
     std::vector<char> keep(object.size(), 0);
     for (int i : inliers) keep[static_cast<size_t>(i)] = 1;
     for (size_t i = 0; i < object.size(); ++i)
       if (!keep[i]) f0.landmark[static_cast<size_t>(index[i])] = 0;
-    const Eigen::Isometry3d T_c0_w = common::isometry_from_rvec_tvec(rvec, tvec);
+    return common::isometry_from_rvec_tvec(rvec, tvec);
+  }
+
+  /// The cam1 matches checked against the cam0 RANSAC pose; unlinks those
+  /// off by more than twice the RANSAC threshold.
+  void reject_cam1_outliers(Frame& f, const Eigen::Isometry3d& T_c0_w) {
     const Eigen::Isometry3d T_c1_w = T_c1_c0 * T_c0_w;
     ImageFeatures& f1 = f.images[1];
     const double limit = 2.0 * options.ransac_px;
@@ -189,6 +206,15 @@ struct Estimator::Impl {
       if (p_c.z() < options.stereo.min_depth || (rig.cam[1]->project(p_c) - f1.keypoints[k].uv).norm() > limit)
         f1.landmark[k] = 0;
     }
+  }
+
+  /// cam1's keypoints of frame f matched to the window's landmarks, checked
+  /// and linked: for a frame whose cam1 is detected only once it turned out
+  /// a keyframe (stereo_every_frame off).
+  void match_cam1(Frame& f, const std::optional<Eigen::Isometry3d>& T_c0_w) {
+    match_by_projection(predictions(f, 1), options.projection, f.images[1]);
+    if (T_c0_w) reject_cam1_outliers(f, *T_c0_w);
+    link_observations(f, 1);
   }
 
   /// OKVIS's keyframe test: the convex hull of the keypoints matched to
@@ -216,14 +242,12 @@ struct Estimator::Impl {
     return area_ratio < options.keyframe_area_ratio || match_ratio < options.keyframe_match_ratio;
   }
 
-  void link_observations(Frame& f) {
-    for (int c = 0; c < 2; ++c) {
-      ImageFeatures& img = f.images[static_cast<size_t>(c)];
-      for (size_t k = 0; k < img.keypoints.size(); ++k) {
-        if (img.landmark[k] == 0) continue;
-        const uint64_t id = img.landmark[k];
-        window.add_observation(*window.landmarks.at(id), f, c, static_cast<int>(k), options.sigma_px);
-      }
+  void link_observations(Frame& f, int cam) {
+    ImageFeatures& img = f.images[static_cast<size_t>(cam)];
+    for (size_t k = 0; k < img.keypoints.size(); ++k) {
+      if (img.landmark[k] == 0) continue;
+      const uint64_t id = img.landmark[k];
+      window.add_observation(*window.landmarks.at(id), f, cam, static_cast<int>(k), options.sigma_px);
     }
   }
 
@@ -325,6 +349,11 @@ void Estimator::set_max_features(int n) {
   impl_->detector.set_max_features(n);
 }
 
+void Estimator::set_max_iterations(int n) {
+  if (n < 1) throw std::invalid_argument("okvis: max_iterations must be >= 1, got " + std::to_string(n));
+  impl_->options.max_iterations = n;
+}
+
 bool Estimator::initialized() const { return impl_->initialized; }
 
 common::NavState Estimator::newest_state() const { return impl_->window.newest().nav_state(); }
@@ -335,7 +364,10 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
   Impl& s = *impl_;
   FrameReport rep;
   const int64_t c0 = core::thread_cpu_ns();
-  std::array<ImageFeatures, 2> images{s.detector.detect(cam0), s.detector.detect(cam1)};
+  // Starts triangulate from the stereo pairs, so cam1 is always detected
+  // before the window runs.
+  const bool with_cam1 = s.options.stereo_every_frame || !s.initialized;
+  std::array<ImageFeatures, 2> images{s.detector.detect(cam0), with_cam1 ? s.detector.detect(cam1) : no_features()};
   rep.detected = static_cast<int>(images[0].keypoints.size() + images[1].keypoints.size());
   const int64_t c1 = core::thread_cpu_ns();
   rep.detection_ns = c1 - c0;
@@ -399,22 +431,34 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
   frame->imu_from_prev = imu;
   frame->images = std::move(images);
   Frame& f = *frame;
-  for (int c = 0; c < 2; ++c) match_by_projection(s.predictions(f, c), s.options.projection, f.images[static_cast<size_t>(c)]);
+  for (int c = 0; c < (with_cam1 ? 2 : 1); ++c)
+    match_by_projection(s.predictions(f, c), s.options.projection, f.images[static_cast<size_t>(c)]);
   const int64_t c2 = core::thread_cpu_ns();
-  s.reject_outliers(f);
+  const std::optional<Eigen::Isometry3d> T_c0_w = s.reject_outliers(f);
+  if (T_c0_w && with_cam1) s.reject_cam1_outliers(f, *T_c0_w);
   const int64_t c3 = core::thread_cpu_ns();
   rep.ransac_ns = c3 - c2;
   rep.matched = static_cast<int>(std::count_if(f.images[0].landmark.begin(), f.images[0].landmark.end(),
                                                [](uint64_t id) { return id != 0; }));
-  s.link_observations(f);
+  s.link_observations(f, 0);
+  if (with_cam1) s.link_observations(f, 1);
   f.keyframe = s.needs_keyframe(f.images[0]);
   s.window.frames.push_back(std::move(frame));
+  int64_t late_detection_ns = 0;
+  if (f.keyframe && !with_cam1) {
+    const int64_t d0 = core::thread_cpu_ns();
+    f.images[1] = s.detector.detect(cam1);
+    late_detection_ns = core::thread_cpu_ns() - d0;
+    rep.detected += static_cast<int>(f.images[1].keypoints.size());
+    s.match_cam1(f, T_c0_w);
+  }
   // New landmarks in keyframes only: made in every frame (as OKVIS does)
   // they cost a third more solve time for no better accuracy here.
   if (f.keyframe) rep.stereo_matched = s.add_stereo_landmarks(f);
   rep.keyframe = f.keyframe;
   const int64_t c4 = core::thread_cpu_ns();
-  rep.matching_ns = (c2 - c1) + (c4 - c3);
+  rep.detection_ns += late_detection_ns;
+  rep.matching_ns = (c2 - c1) + (c4 - c3) - late_detection_ns;
 
   // Bias estimates far from a link's linearization point: integrate again.
   for (auto& fr : s.window.frames)
@@ -449,6 +493,7 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
       restart.b_a.setZero();
     }
     std::array<ImageFeatures, 2> kept = std::move(s.window.newest().images);
+    if (!with_cam1 && !f.keyframe) kept[1] = s.detector.detect(cam1);
     for (ImageFeatures& img : kept) std::fill(img.landmark.begin(), img.landmark.end(), 0);
     FrameReport restart_rep;
     s.start(restart, std::move(kept), 0.05, 0.5, restart_rep);

@@ -43,14 +43,14 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
   explicit OkvisPlugin(const crvios_estimator_config& config)
       : EstimatorPlugin(config, {"okvis", Cameras::Stereo, {}}) {
     // The paper fixes OKVIS's parameters before the run (its delta_thresholds
-    // leaves them alone: the CRVIOS profiles do not name them); Phi is online
-    // for the deadline policy, which lowers it under load.
+    // leaves them alone: the CRVIOS profiles do not name them); Phi and Lambda
+    // are online for the deadline policy, which lowers them under load.
     p_max_features_ = declare_canonical(CRVIOS_PARAM_FRONTEND_MAX_FEATURES,
                                         {20, 1000, 200, true, "most keypoints per image (Phi)"});
     p_keyframes_ = declare_canonical(CRVIOS_PARAM_BACKEND_KEYFRAME_WINDOW, {1, 20, 5, false});
     p_imu_frames_ = declare_canonical(CRVIOS_PARAM_BACKEND_IMU_WINDOW, {2, 10, 3, false});
     p_max_iterations_ = declare_canonical(CRVIOS_PARAM_BACKEND_MAX_ITERATIONS,
-                                          {1, 50, 10, false, "solver iterations per frame (Lambda)"});
+                                          {1, 50, 4, true, "solver iterations per frame (Lambda)"});
     p_harris_ = declare_param({"okvis.harris_threshold", "Harris response a corner must exceed", "", 1e-8, 1e-2,
                                1e-5, false, false});
     p_hamming_ = declare_param({"okvis.max_hamming", "largest Hamming distance of a descriptor match", "bits", 10,
@@ -74,6 +74,10 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
                               "(OKVIS's online calibration): 1 in the solves of new keyframes, 2 in every solve; 0: "
                               "held constant",
                               "", 0, 2, 2, true, false});
+    p_stereo_every_ = declare_param({"okvis.stereo_every_frame",
+                                     "1: detect and match in cam1 in every frame (OKVIS); 0: only in the frames that "
+                                     "become keyframes, where the stereo pairs make new landmarks",
+                                     "", 0, 1, 1, true, false});
     p_calib_rot_ = declare_param({"okvis.extrinsic_prior_deg", "prior std of each extrinsic's rotation, per axis",
                                   "deg", 0.01, 10.0, 0.5, false, false});
     p_calib_trans_ = declare_param({"okvis.extrinsic_prior_mm", "prior std of each extrinsic's translation, per axis",
@@ -87,6 +91,7 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
     o.detector.subpixel = param(p_subpixel_) != 0.0;
     o.estimate_extrinsics = param(p_calib_) != 0.0;
     o.extrinsics_every_frame = param(p_calib_) == 2.0;
+    o.stereo_every_frame = param(p_stereo_every_) != 0.0;
     o.extrinsic_sigma_rot_rad = param(p_calib_rot_) * 3.14159265358979323846 / 180.0;
     o.extrinsic_sigma_trans_m = param(p_calib_trans_) * 1e-3;
     o.stereo.max_hamming = static_cast<int>(param(p_hamming_));
@@ -115,7 +120,9 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
   }
 
   void on_param_changed(size_t index) override {
-    if (estimator_ && index == p_max_features_) estimator_->set_max_features(static_cast<int>(param(index)));
+    if (!estimator_) return;
+    if (index == p_max_features_) estimator_->set_max_features(static_cast<int>(param(index)));
+    if (index == p_max_iterations_) estimator_->set_max_iterations(static_cast<int>(param(index)));
   }
 
   int32_t on_imu(const crvios_imu_sample& s) override {
@@ -169,7 +176,7 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
   std::unique_ptr<crvios::okvis::Estimator> estimator_;
   int64_t last_t_ns_ = -1;
   bool reset_ = false;
-  size_t p_max_features_, p_keyframes_, p_imu_frames_, p_max_iterations_, p_harris_, p_hamming_, p_sigma_,
+  size_t p_max_features_, p_keyframes_, p_imu_frames_, p_max_iterations_, p_stereo_every_, p_harris_, p_hamming_, p_sigma_,
       p_solver_time_, p_imu_noise_scale_, p_area_, p_ratio_, p_subpixel_, p_calib_,
       p_calib_rot_, p_calib_trans_;
   OkvisStages stages_{stages()};

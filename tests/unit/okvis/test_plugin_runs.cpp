@@ -7,6 +7,7 @@
 #include <doctest/doctest.h>
 
 #include <filesystem>
+#include <string>
 
 namespace fs = std::filesystem;
 
@@ -16,7 +17,7 @@ namespace {
 const char* kProfile = R"({
   "name": "okvis-test",
   "estimator": {"plugin": "okvis", "params": {"frontend.max_features": 200, "backend.keyframe_window": 5,
-                                                "backend.imu_window": 3, "backend.max_iterations": 10}, "config": {}},
+                                                "backend.imu_window": 3, "backend.max_iterations": 4}, "config": {}},
   "policies": [],
   "player": {"mode": "offline"},
   "output": {"progress": false}
@@ -40,4 +41,33 @@ TEST_CASE("okvis plugin on a short realistic rendered sequence: tracks with a bo
   CHECK(s["ate_matched_poses"].get<int>() > 90);
   CHECK(ate_t < 0.03);
   CHECK(ate_r < 2.0);
+}
+
+TEST_CASE("okvis plugin with cam1 detected only in keyframes: tracks, and detects fewer keypoints") {
+  const fs::path dir = fs::path(CRVIOS_TEST_TMP_DIR) / "okvis_sim_medium_kf_stereo";
+  const fs::path data = dir / "data";
+  const crvios::sim::SimResult sim = crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 6.0, 4);
+  REQUIRE(sim.frames > 110);
+  std::string every(kProfile), keyframes(kProfile);
+  const std::string params = R"("backend.max_iterations": 4)";
+  keyframes.replace(keyframes.find(params), params.size(), params + R"(, "okvis.stereo_every_frame": 0)");
+  const crvios::run::RunResult a = crvios::test_support::run_profile_text(every, data, dir / "every");
+  const crvios::run::RunResult b = crvios::test_support::run_profile_text(keyframes, data, dir / "keyframes");
+  REQUIRE(b.summary.contains("ate_trans_rmse_m"));
+  const double ate_t = b.summary["ate_trans_rmse_m"].get<double>();
+  auto detected = [](const fs::path& run) {
+    long total = 0;
+    for (const auto& row : crvios::test_support::read_frames_csv(run / "frames.csv"))
+      if (!row.at("features_detected").empty()) total += std::stol(row.at("features_detected"));
+    return total;
+  };
+  const long n_every = detected(dir / "every"), n_keyframes = detected(dir / "keyframes");
+  MESSAGE("okvis, cam1 in keyframes only: ATE posyaw " << ate_t << " m (every frame "
+                                                       << a.summary["ate_trans_rmse_m"].get<double>() << " m); keypoints "
+                                                       << n_keyframes << " against " << n_every);
+  CHECK(b.summary["frames_failed"].get<int>() == 0);
+  CHECK(b.summary["estimator_resets"].get<int>() == 0);
+  CHECK(ate_t < 0.03);
+  // cam1 is skipped in the frames that do not become keyframes: most of them.
+  CHECK(n_keyframes < 0.8 * n_every);
 }

@@ -33,7 +33,7 @@ struct EstimatorOptions {
   ProjectionMatchOptions projection;
   int keyframe_window = 5;   ///< backend.keyframe_window
   int imu_window = 3;        ///< backend.imu_window
-  int max_iterations = 10;   ///< backend.max_iterations
+  int max_iterations = 4;    ///< backend.max_iterations
   double max_solver_time_s = 0.1;
   /// Reprojection noise std at kReferenceSize; a keypoint of size s has
   /// sigma_px * s / kReferenceSize (OKVIS weights by keypoint scale).
@@ -68,6 +68,10 @@ struct EstimatorOptions {
   /// keyframes, held in between (a solve with them free costs about 70 %
   /// more; measured less accurate on V2_01, see the README).
   bool extrinsics_every_frame = true;
+  /// Detect and match in cam1 in every frame (OKVIS); false: only in the
+  /// frames that become keyframes (and at starts), where new landmarks are
+  /// triangulated from the stereo pairs (okvis.stereo_every_frame).
+  bool stereo_every_frame = true;
   double extrinsic_sigma_rot_rad = 0.5 * 3.14159265358979323846 / 180.0;
   double extrinsic_sigma_trans_m = 0.005;
   /// Failure: an extrinsic estimate this far from the calibration.
@@ -111,6 +115,9 @@ class Estimator {
 
   /// Most keypoints per image from the next frame on (the deadline policy's lever).
   void set_max_features(int n);
+  /// Most solver iterations per frame from the next solve on (Lambda, the
+  /// deadline policy's second lever).
+  void set_max_iterations(int n);
 
   bool initialized() const;
   /// The newest frame's state (meaningful once initialized()).

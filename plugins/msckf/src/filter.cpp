@@ -112,6 +112,10 @@ void Filter::add_imu(const common::ImuMeasurement& m) {
   const common::ImuMeasurement start = common::interpolate(last_imu_, m, imu_.t_ns);
   propagate_step(start, m);
   last_imu_ = m;
+  if (td_index_ >= 0 || t_d_ != 0.0) {
+    for (size_t k = clones_.size(); k-- > 0;)
+      if (clones_[k].extrapolated && clones_[k].extrapolated->t_image_ns <= m.t_ns) refine_clone(k);
+  }
 }
 
 void Filter::propagate_step(const common::ImuMeasurement& m0, const common::ImuMeasurement& m1) {
@@ -193,7 +197,7 @@ void Filter::augment(uint64_t clone_id, int64_t t_ns) {
     P.block(0, n, n, kCloneDim) = P_.leftCols(kCloneDim);
     P.block<kCloneDim, kCloneDim>(n, n) = P_.topLeftCorner<kCloneDim, kCloneDim>();
     P_.swap(P);
-    clones_.push_back(Clone{clone_id, t_ns, imu_.q_w_i, imu_.p_w_i, q_null_, p_null_});
+    clones_.push_back(Clone{clone_id, t_ns, imu_.q_w_i, imu_.p_w_i, q_null_, p_null_, std::nullopt});
     return;
   }
   // The image was taken at IMU time t_ns + t_d: the clone is the IMU pose
@@ -220,7 +224,47 @@ void Filter::augment(uint64_t clone_id, int64_t t_ns) {
   P.block(0, n, n, kCloneDim) = JP.transpose();
   P.block<kCloneDim, kCloneDim>(n, n) = 0.5 * (JPJ + JPJ.transpose());
   P_.swap(P);
-  clones_.push_back(Clone{clone_id, t_ns, s.q_w_i, s.p_w_i, s_null.q_w_i, s_null.p_w_i});
+  clones_.push_back(Clone{clone_id, t_ns, s.q_w_i, s.p_w_i, s_null.q_w_i, s_null.p_w_i, std::nullopt});
+  // Ahead of the newest sample (t_d > 0; the host gives IMU only up to the
+  // frame's stamp): the rates were extrapolated from the past ones, which
+  // lag the motion and pull t_d toward zero. The pose stays on time; the
+  // clone is refined when the samples arrive.
+  if (t_image > imu_.t_ns)
+    clones_.back().extrapolated = Extrapolation{imu_, null_state, last_imu_, t_image, t_d_, s.q_w_i, s.p_w_i, s.J_dt};
+}
+
+void Filter::refine_clone(size_t slot) {
+  Clone& c = clones_[slot];
+  const Extrapolation& e = *c.extrapolated;
+  const IntegratedShift f = integrate_shift(e.from, e.held, recent_imu_, e.t_image_ns, g_w_);
+  const IntegratedShift f_null = integrate_shift(e.null_from, e.held, recent_imu_, e.t_image_ns, g_w_);
+  // The clone as augment would have made it with these samples, and the
+  // updates since applied on top: R_f R_e^T R_c = R_f Exp(dtheta) for
+  // R_c = R_e Exp(dtheta).
+  c.q_w_i = (f.k.q_w_i * e.q_w_i.conjugate() * c.q_w_i).normalized();
+  c.p_w_i += f.k.p_w_i - e.p_w_i;
+  c.q_null = f_null.k.q_w_i;
+  c.p_null = f_null.k.p_w_i;
+  if (td_index_ >= 0) {
+    // The t_d column at the sample rates at the image time instead of the
+    // extrapolated ones: the error of the clone becomes e_c + dJ e_td, an
+    // exact change of variables since no update has observed the clone yet
+    // (its features are added to it at the next frame). The correction t_d
+    // has had since moves the clone along dJ too.
+    Eigen::Matrix<double, 6, 1> J_dt;
+    J_dt.head<3>() = f.gyro_corrected;
+    J_dt.tail<3>() = f.k.v_w_i;
+    const Eigen::Matrix<double, 6, 1> dJ = J_dt - e.J_dt;
+    const double dtd = t_d_ - e.t_d;
+    c.q_w_i = (c.q_w_i * core::exp_quat(dJ.head<3>() * dtd)).normalized();
+    c.p_w_i += dJ.tail<3>() * dtd;
+    const Eigen::Index o = clone0_ + kCloneDim * static_cast<Eigen::Index>(slot);
+    const VectorXd p_td = P_.row(td_index_).transpose();
+    P_.middleRows<kCloneDim>(o) += dJ * p_td.transpose();
+    const VectorXd a_td = P_.col(td_index_);
+    P_.middleCols<kCloneDim>(o) += a_td * dJ.transpose();
+  }
+  c.extrapolated.reset();
 }
 
 std::pair<Vector3d, Vector3d> Filter::mean_imu(int64_t t0_ns, int64_t t1_ns) const {

@@ -80,6 +80,7 @@ struct CalibrationRun {
   bool estimate_extrinsics = false;
   Eigen::Matrix<double, 6, 1> extrinsic_error[2] = {Eigen::Matrix<double, 6, 1>::Zero(), Eigen::Matrix<double, 6, 1>::Zero()};  ///< written - true, [dphi, dp]
   double duration_s = 20.0;
+  double shake = 0.0;  ///< rad, the trajectory's 2-3 Hz attitude oscillation
   uint32_t seed = 1;
 };
 
@@ -91,7 +92,7 @@ struct CalibrationResult {
 };
 
 CalibrationResult run(const CalibrationRun& o) {
-  const msckf_test::Trajectory traj(1.5);
+  const msckf_test::Trajectory traj(1.5, 1.0, o.shake);
   const auto imu = msckf_test::make_imu(traj, o.duration_s, 200.0, true, o.seed);
   const crvios::Calibration calib = crvios::Calibration::euroc();
   msckf_test::FeatureSim sim(calib, msckf_test::make_room(2500, o.seed + 7), 150, 1.0, o.seed + 3);
@@ -164,6 +165,27 @@ TEST_CASE("msckf online calibration: t_d is recovered within 1 ms from 0, and th
     CHECK(e.rmse < 1.2 * synced.rmse + 0.005);
     CHECK(e.rmse < h.rmse);
   }
+}
+
+TEST_CASE("msckf online calibration: a positive t_d is recovered on a shaking rig fed IMU up to each frame's stamp") {
+  // run() delivers a frame before the first sample after its stamp, as the
+  // host does, so for t_d > 0 the clone lies ahead of the newest sample.
+  // With rates that change within t_d (the shake: 0.5-0.8 rad/s at 2-3 Hz),
+  // a clone extrapolated with the past rates pulls t_d toward zero.
+  CalibrationRun base;
+  base.shake = 0.04;
+  base.estimate_time_offset = true;
+  const CalibrationResult synced = run(base);
+  CalibrationRun shifted = base;
+  shifted.true_time_offset_s = 0.02;
+  const CalibrationResult e = run(shifted);
+  MESSAGE("t_d true 20 ms: estimated " << e.time_offset_s * 1e3 << " ms, within 1 ms from " << e.time_offset_converged_s
+                                       << " s; RMSE synced " << synced.rmse << " m, shifted " << e.rmse << " m");
+  CHECK(std::abs(synced.time_offset_s) < 1e-3);
+  CHECK(std::abs(e.time_offset_s - 0.02) < 1e-3);
+  CHECK(e.time_offset_converged_s > 0.0);
+  CHECK(e.time_offset_converged_s < 10.0);
+  CHECK(e.rmse < 1.2 * synced.rmse + 0.005);
 }
 
 TEST_CASE("msckf online calibration: extrinsics are recovered from a perturbed start") {

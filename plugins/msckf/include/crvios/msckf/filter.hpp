@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <deque>
 #include <map>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
@@ -141,6 +142,18 @@ class Filter {
   size_t tracked_feature_count() const { return features_.size(); }
 
  private:
+  /// How a clone ahead of the newest IMU sample (t_d > 0) was extrapolated,
+  /// kept until the samples through its image time arrive (refine_clone).
+  struct Extrapolation {
+    common::NavState from;         ///< the IMU state it was shifted from
+    common::NavState null_from;    ///< its null-space estimates
+    common::ImuMeasurement held;   ///< newest sample at or before from.t_ns
+    int64_t t_image_ns = 0;        ///< from.t_ns + dt: the image time on the IMU clock
+    double t_d = 0.0;              ///< the t_d it was built with
+    Eigen::Quaterniond q_w_i;      ///< the extrapolated pose
+    Eigen::Vector3d p_w_i;
+    Eigen::Matrix<double, 6, 1> J_dt;  ///< the t_d column used
+  };
   struct Clone {
     uint64_t id;
     int64_t t_ns;
@@ -149,6 +162,7 @@ class Filter {
     // First (propagated) estimates for the observability constraint.
     Eigen::Quaterniond q_null;
     Eigen::Vector3d p_null;
+    std::optional<Extrapolation> extrapolated;  ///< set until refined
   };
   struct Observation {
     Eigen::Vector2d n0, n1;
@@ -168,6 +182,9 @@ class Filter {
 
   void propagate_step(const common::ImuMeasurement& m0, const common::ImuMeasurement& m1);
   void augment(uint64_t clone_id, int64_t t_ns);
+  /// Replaces a clone's extrapolation by the integration of the samples
+  /// through its image time, once they cover it.
+  void refine_clone(size_t slot);
   void apply_calibration_correction(const Eigen::VectorXd& dx);
   /// Mean raw gyro and accel of the samples over [t0_ns, t1_ns] widened by
   /// 10 ms each side, the part after the state time moved before the window

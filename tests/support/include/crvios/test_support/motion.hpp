@@ -23,10 +23,13 @@ struct TruthSample {
   Eigen::Vector3d p_w_i, v_w_i, a_w, w_i;
 };
 
-/// Stationary until t_still, then a smooth 3D motion ramping in over 2 s.
+/// Stationary until t_still, then a smooth 3D motion ramping in over 2 s;
+/// `shake` (rad) adds a 2-3 Hz attitude oscillation, as a hand-held or
+/// flying rig has, whose rates change within a frame period.
 class Trajectory {
  public:
-  explicit Trajectory(double t_still = 1.5, double amplitude = 1.0) : t_still_(t_still), amp_(amplitude) {}
+  explicit Trajectory(double t_still = 1.5, double amplitude = 1.0, double shake = 0.0)
+      : t_still_(t_still), amp_(amplitude), shake_(shake) {}
 
   Eigen::Vector3d position(double t) const {
     const double r = ramp(t);
@@ -36,8 +39,12 @@ class Trajectory {
   }
   Eigen::Matrix3d rotation(double t) const {
     const double r = ramp(t);
-    const double yaw = r * 0.9 * std::sin(0.35 * t), pitch = r * 0.15 * std::sin(0.9 * t),
-                 roll = r * 0.12 * std::sin(1.3 * t);
+    double yaw = r * 0.9 * std::sin(0.35 * t), pitch = r * 0.15 * std::sin(0.9 * t), roll = r * 0.12 * std::sin(1.3 * t);
+    if (shake_ != 0.0) {
+      yaw += r * shake_ * std::sin(2.0 * M_PI * 2.3 * t);
+      pitch += r * shake_ * std::sin(2.0 * M_PI * 3.1 * t + 1.0);
+      roll += r * shake_ * std::sin(2.0 * M_PI * 2.7 * t + 2.0);
+    }
     // Base attitude of the EuRoC MAV: IMU x up, the cameras (IMU z) looking along world x.
     Eigen::Matrix3d R0;
     R0 << 0, 0, 1, 0, -1, 0, 1, 0, 0;
@@ -68,7 +75,7 @@ class Trajectory {
     const double x = std::clamp((t - t_still_) / 2.0, 0.0, 1.0);
     return x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
   }
-  double t_still_, amp_;
+  double t_still_, amp_, shake_;
 };
 
 struct ImuNoise {

@@ -246,11 +246,12 @@ void Filter::refine_clone(size_t slot) {
   c.q_null = f_null.k.q_w_i;
   c.p_null = f_null.k.p_w_i;
   if (td_index_ >= 0) {
-    // The t_d column at the sample rates at the image time instead of the
-    // extrapolated ones: the error of the clone becomes e_c + dJ e_td, an
-    // exact change of variables since no update has observed the clone yet
-    // (its features are added to it at the next frame). The correction t_d
-    // has had since moves the clone along dJ too.
+    // The t_d column at the rates of the samples at the image time instead
+    // of the extrapolated ones: the clone's error becomes e_c + dJ e_td. As
+    // long as no update has used the clone's own observations (the tracks
+    // of its frame end at a later frame; t_d under a frame period), that is
+    // what augmenting with this column would have given, the correction t_d
+    // has had since moving the clone along dJ too.
     Eigen::Matrix<double, 6, 1> J_dt;
     J_dt.head<3>() = f.gyro_corrected;
     J_dt.tail<3>() = f.k.v_w_i;

@@ -230,41 +230,24 @@ void Filter::augment(uint64_t clone_id, int64_t t_ns) {
   // lag the motion and pull t_d toward zero. The pose stays on time; the
   // clone is refined when the samples arrive.
   if (t_image > imu_.t_ns)
-    clones_.back().extrapolated = Extrapolation{imu_, null_state, last_imu_, t_image, t_d_, s.q_w_i, s.p_w_i, s.J_dt};
+    clones_.back().extrapolated = Extrapolation{imu_, null_state, last_imu_, t_image, s.q_w_i, s.p_w_i};
 }
 
 void Filter::refine_clone(size_t slot) {
   Clone& c = clones_[slot];
   const Extrapolation& e = *c.extrapolated;
-  const IntegratedShift f = integrate_shift(e.from, e.held, recent_imu_, e.t_image_ns, g_w_);
-  const IntegratedShift f_null = integrate_shift(e.null_from, e.held, recent_imu_, e.t_image_ns, g_w_);
+  const common::ImuKinematics f = integrate_shift(e.from, e.held, recent_imu_, e.t_image_ns, g_w_);
+  const common::ImuKinematics f_null = integrate_shift(e.null_from, e.held, recent_imu_, e.t_image_ns, g_w_);
   // The clone as augment would have made it with these samples, and the
   // updates since applied on top: R_f R_e^T R_c = R_f Exp(dtheta) for
-  // R_c = R_e Exp(dtheta).
-  c.q_w_i = (f.k.q_w_i * e.q_w_i.conjugate() * c.q_w_i).normalized();
-  c.p_w_i += f.k.p_w_i - e.p_w_i;
-  c.q_null = f_null.k.q_w_i;
-  c.p_null = f_null.k.p_w_i;
-  if (td_index_ >= 0) {
-    // The t_d column at the rates of the samples at the image time instead
-    // of the extrapolated ones: the clone's error becomes e_c + dJ e_td. As
-    // long as no update has used the clone's own observations (the tracks
-    // of its frame end at a later frame; t_d under a frame period), that is
-    // what augmenting with this column would have given, the correction t_d
-    // has had since moving the clone along dJ too.
-    Eigen::Matrix<double, 6, 1> J_dt;
-    J_dt.head<3>() = f.gyro_corrected;
-    J_dt.tail<3>() = f.k.v_w_i;
-    const Eigen::Matrix<double, 6, 1> dJ = J_dt - e.J_dt;
-    const double dtd = t_d_ - e.t_d;
-    c.q_w_i = (c.q_w_i * core::exp_quat(dJ.head<3>() * dtd)).normalized();
-    c.p_w_i += dJ.tail<3>() * dtd;
-    const Eigen::Index o = clone0_ + kCloneDim * static_cast<Eigen::Index>(slot);
-    const VectorXd p_td = P_.row(td_index_).transpose();
-    P_.middleRows<kCloneDim>(o) += dJ * p_td.transpose();
-    const VectorXd a_td = P_.col(td_index_);
-    P_.middleCols<kCloneDim>(o) += a_td * dJ.transpose();
-  }
+  // R_c = R_e Exp(dtheta). The covariance and the t_d column stay: the
+  // column at the rates of the samples at the image time converged more
+  // slowly (one sample's noise in the regressor, as augment avoids), see
+  // experiments/msckf-online-calibration.
+  c.q_w_i = (f.q_w_i * e.q_w_i.conjugate() * c.q_w_i).normalized();
+  c.p_w_i += f.p_w_i - e.p_w_i;
+  c.q_null = f_null.q_w_i;
+  c.p_null = f_null.p_w_i;
   c.extrapolated.reset();
 }
 

@@ -33,36 +33,29 @@ ShiftedPose shift_pose(const common::NavState& x, const Vector3d& gyro_corrected
   return s;
 }
 
-IntegratedShift integrate_shift(const common::NavState& x, const common::ImuMeasurement& held,
-                                const std::deque<common::ImuMeasurement>& samples, int64_t t_ns, const Vector3d& g_w) {
-  IntegratedShift out;
-  out.k = common::ImuKinematics{x.q_w_i, x.p_w_i, x.v_w_i};
+common::ImuKinematics integrate_shift(const common::NavState& x, const common::ImuMeasurement& held,
+                                      const std::deque<common::ImuMeasurement>& samples, int64_t t_ns,
+                                      const Vector3d& g_w) {
+  common::ImuKinematics k{x.q_w_i, x.p_w_i, x.v_w_i};
   int64_t t = x.t_ns;
   common::ImuMeasurement prev = held;
-  // The rate at the current time t, between the sample before it and the next.
-  common::ImuMeasurement start = held;
   for (const common::ImuMeasurement& m : samples) {
     if (m.t_ns <= t) {
       prev = m;
       continue;
     }
-    start = common::interpolate(prev, m, t);
+    // The rates at both ends of the step lie between the sample before it and m.
+    const common::ImuMeasurement start = common::interpolate(prev, m, t);
     const common::ImuMeasurement end = common::interpolate(prev, m, std::min(m.t_ns, t_ns));
-    out.k = common::integrate_imu(out.k, start.gyro - x.b_g, start.accel - x.b_a, end.gyro - x.b_g,
-                                  end.accel - x.b_a, 1e-9 * static_cast<double>(end.t_ns - t), g_w);
+    k = common::integrate_imu(k, start.gyro - x.b_g, start.accel - x.b_a, end.gyro - x.b_g, end.accel - x.b_a,
+                              1e-9 * static_cast<double>(end.t_ns - t), g_w);
     t = end.t_ns;
-    start = end;
     prev = m;
-    if (t >= t_ns) break;
+    if (t >= t_ns) return k;
   }
-  if (t < t_ns) {
-    // Not covered: the last sample held, as process_frame does.
-    out.k = common::integrate_imu(out.k, prev.gyro - x.b_g, prev.accel - x.b_a, prev.gyro - x.b_g,
-                                  prev.accel - x.b_a, 1e-9 * static_cast<double>(t_ns - t), g_w);
-    start = prev;
-  }
-  out.gyro_corrected = start.gyro - x.b_g;
-  return out;
+  // Not covered: the last sample held, as process_frame does.
+  return common::integrate_imu(k, prev.gyro - x.b_g, prev.accel - x.b_a, prev.gyro - x.b_g, prev.accel - x.b_a,
+                               1e-9 * static_cast<double>(t_ns - t), g_w);
 }
 
 Eigen::Matrix<double, 3, 6> point_jacobian_extrinsics(const Vector3d& p_c, const Matrix3d& R_c_i) {

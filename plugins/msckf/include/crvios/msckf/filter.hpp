@@ -148,11 +148,9 @@ class Filter {
     common::NavState from;         ///< the IMU state it was shifted from
     common::NavState null_from;    ///< its null-space estimates
     common::ImuMeasurement held;   ///< newest sample at or before from.t_ns
-    int64_t t_image_ns = 0;        ///< from.t_ns + dt: the image time on the IMU clock
-    double t_d = 0.0;              ///< the t_d it was built with
+    int64_t t_image_ns = 0;        ///< from.t_ns + dt with the t_d it was built with
     Eigen::Quaterniond q_w_i;      ///< the extrapolated pose
     Eigen::Vector3d p_w_i;
-    Eigen::Matrix<double, 6, 1> J_dt;  ///< the t_d column used
   };
   struct Clone {
     uint64_t id;

@@ -49,15 +49,10 @@ ShiftedPose shift_pose(const common::NavState& x, const Eigen::Vector3d& gyro_co
 /// The IMU state x integrated through the samples to t_ns (after x.t_ns),
 /// with x's biases, step by step as the filter propagates: `held` is the
 /// newest sample at or before x.t_ns, `samples` are sorted by time (those at
-/// or before x.t_ns are skipped; past the last one it is held). Also the
-/// bias-corrected gyro rate at t_ns.
-struct IntegratedShift {
-  common::ImuKinematics k;
-  Eigen::Vector3d gyro_corrected = Eigen::Vector3d::Zero();
-};
-IntegratedShift integrate_shift(const common::NavState& x, const common::ImuMeasurement& held,
-                                const std::deque<common::ImuMeasurement>& samples, int64_t t_ns,
-                                const Eigen::Vector3d& g_w);
+/// or before x.t_ns are skipped; past the last one it is held).
+common::ImuKinematics integrate_shift(const common::NavState& x, const common::ImuMeasurement& held,
+                                      const std::deque<common::ImuMeasurement>& samples, int64_t t_ns,
+                                      const Eigen::Vector3d& g_w);
 
 /// d p_c / d[dphi, dp] for p_c = R_c_i (p_i - p_i_c), the camera-frame point.
 Eigen::Matrix<double, 3, 6> point_jacobian_extrinsics(const Eigen::Vector3d& p_c, const Eigen::Matrix3d& R_c_i);

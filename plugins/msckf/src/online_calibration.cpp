@@ -2,6 +2,8 @@
 
 #include <crvios/core/geometry/so3.hpp>
 
+#include <algorithm>
+
 namespace crvios::msckf {
 
 using core::skew;
@@ -29,6 +31,31 @@ ShiftedPose shift_pose(const common::NavState& x, const Vector3d& gyro_corrected
   s.J_dt.head<3>() = Jr * gyro_corrected;
   s.J_dt.tail<3>() = x.v_w_i + dt * a_w;
   return s;
+}
+
+common::ImuKinematics integrate_shift(const common::NavState& x, const common::ImuMeasurement& held,
+                                      const std::deque<common::ImuMeasurement>& samples, int64_t t_ns,
+                                      const Vector3d& g_w) {
+  common::ImuKinematics k{x.q_w_i, x.p_w_i, x.v_w_i};
+  int64_t t = x.t_ns;
+  common::ImuMeasurement prev = held;
+  for (const common::ImuMeasurement& m : samples) {
+    if (m.t_ns <= t) {
+      prev = m;
+      continue;
+    }
+    // The rates at both ends of the step lie between the sample before it and m.
+    const common::ImuMeasurement start = common::interpolate(prev, m, t);
+    const common::ImuMeasurement end = common::interpolate(prev, m, std::min(m.t_ns, t_ns));
+    k = common::integrate_imu(k, start.gyro - x.b_g, start.accel - x.b_a, end.gyro - x.b_g, end.accel - x.b_a,
+                              1e-9 * static_cast<double>(end.t_ns - t), g_w);
+    t = end.t_ns;
+    prev = m;
+    if (t >= t_ns) return k;
+  }
+  // Not covered: the last sample held, as process_frame does.
+  return common::integrate_imu(k, prev.gyro - x.b_g, prev.accel - x.b_a, prev.gyro - x.b_g, prev.accel - x.b_a,
+                               1e-9 * static_cast<double>(t_ns - t), g_w);
 }
 
 Eigen::Matrix<double, 3, 6> point_jacobian_extrinsics(const Vector3d& p_c, const Matrix3d& R_c_i) {

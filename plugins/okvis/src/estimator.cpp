@@ -329,10 +329,15 @@ bool Estimator::initialized() const { return impl_->initialized; }
 
 common::NavState Estimator::newest_state() const { return impl_->window.newest().nav_state(); }
 
+common::NavState Estimator::state_at(int64_t t_ns) const {
+  return optimization::propagate_to(newest_state(), impl_->imu, t_ns, impl_->options.imu_noise, impl_->g_w);
+}
+
 Eigen::Isometry3d Estimator::T_i_c(int cam) const { return impl_->rig.T_i_c_iso[cam == 0 ? 0 : 1]; }
 
-FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv::Mat& cam1) {
+FrameReport Estimator::process_frame(int64_t stamp_ns, const cv::Mat& cam0, const cv::Mat& cam1) {
   Impl& s = *impl_;
+  const int64_t t_ns = stamp_ns + s.options.time_offset_ns;
   FrameReport rep;
   const int64_t c0 = core::thread_cpu_ns();
   std::array<ImageFeatures, 2> images{s.detector.detect(cam0), s.detector.detect(cam1)};
@@ -381,8 +386,13 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
   const common::NavState prev_state = prev.nav_state();
   std::shared_ptr<optimization::ImuPreintegration> imu;
   try {
-    imu = std::make_shared<optimization::ImuPreintegration>(
-        optimization::preintegrate(s.imu, prev.t_ns, t_ns, s.options.imu_noise, prev.bias()));
+    if (s.options.time_offset_ns > 0) {
+      // The frame lies past the newest sample by up to t_d.
+      imu = optimization::preintegrate_bridged(s.imu, prev.t_ns, t_ns, s.options.imu_noise, prev.bias());
+    } else {
+      imu = std::make_shared<optimization::ImuPreintegration>(
+          optimization::preintegrate(s.imu, prev.t_ns, t_ns, s.options.imu_noise, prev.bias()));
+    }
   } catch (const std::invalid_argument&) {
     imu.reset();  // no IMU over the interval: the frame is skipped
   }
@@ -460,7 +470,8 @@ FrameReport Estimator::process_frame(int64_t t_ns, const cv::Mat& cam0, const cv
   s.slide();
   rep.marginalization_ns = core::thread_cpu_ns() - c5;
   rep.window_states = static_cast<int>(s.window.frames.size());
-  s.trim_imu(s.window.newest().t_ns);
+  // With t_d > 0 the frame's stamp lies before it: the IMU from there stays for state_at.
+  s.trim_imu(s.window.newest().t_ns - std::max<int64_t>(s.options.time_offset_ns, 0));
   return rep;
 }
 

@@ -106,6 +106,8 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
     o.imu_noise.accel_random_walk = scale * imu.accel_random_walk;
     o.gravity = imu.gravity_magnitude;
     o.init.gravity = imu.gravity_magnitude;
+    // Held at the calibration's (t_imu = t_cam + t_d); not estimated.
+    o.time_offset_ns = calibration().cameras[0].time_offset_ns;
     try {
       estimator_ = std::make_unique<crvios::okvis::Estimator>(o, rig().cam0, *rig().cam1, rig().T_i_c0, rig().T_i_c1);
     } catch (const std::invalid_argument& e) {
@@ -160,7 +162,10 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
 
   std::optional<StateEstimate> estimate() const override {
     if (!estimator_ || !estimator_->initialized() || last_t_ns_ < 0) return std::nullopt;
-    StateEstimate e{estimator_->newest_state(), std::nullopt, std::nullopt};
+    // The state at the frame's stamp: its window frame is at stamp + t_d.
+    StateEstimate e{calibration().cameras[0].time_offset_ns != 0 ? estimator_->state_at(last_t_ns_)
+                                                                  : estimator_->newest_state(),
+                    std::nullopt, std::nullopt};
     e.state.t_ns = last_t_ns_;
     return e;
   }

@@ -189,4 +189,44 @@ ImuPreintegration preintegrate(const std::vector<ImuMeasurement>& samples, int64
   return out;
 }
 
+std::shared_ptr<ImuPreintegration> preintegrate_bridged(std::vector<ImuMeasurement> samples, int64_t t0_ns,
+                                                        int64_t t1_ns, const ImuNoise& noise,
+                                                        const ImuBias& linearization_bias) {
+  if (samples.empty() || t1_ns <= t0_ns) return nullptr;
+  if (samples.front().t_ns > t0_ns) {
+    ImuMeasurement held = samples.front();
+    held.t_ns = t0_ns;
+    samples.insert(samples.begin(), held);
+  }
+  if (samples.back().t_ns < t1_ns) {
+    ImuMeasurement held = samples.back();
+    held.t_ns = t1_ns;
+    samples.push_back(held);
+  }
+  return std::make_shared<ImuPreintegration>(preintegrate(samples, t0_ns, t1_ns, noise, linearization_bias));
+}
+
+common::NavState propagate_to(const common::NavState& state, const std::vector<ImuMeasurement>& samples, int64_t t_ns,
+                              const ImuNoise& noise, const Eigen::Vector3d& g_w) {
+  if (t_ns == state.t_ns || samples.empty()) return state;
+  const ImuBias bias{state.b_g, state.b_a};
+  common::NavState out = state;
+  out.t_ns = t_ns;
+  if (t_ns > state.t_ns) {
+    const common::ImuKinematics k = preintegrate_bridged(samples, state.t_ns, t_ns, noise, bias)
+                                        ->predict({state.q_w_i, state.p_w_i, state.v_w_i}, bias, g_w);
+    out.q_w_i = k.q_w_i;
+    out.p_w_i = k.p_w_i;
+    out.v_w_i = k.v_w_i;
+    return out;
+  }
+  const std::shared_ptr<ImuPreintegration> imu = preintegrate_bridged(samples, t_ns, state.t_ns, noise, bias);
+  const ImuDelta& d = imu->delta();
+  const double dt = imu->dt();
+  out.q_w_i = (state.q_w_i * d.q.conjugate()).normalized();
+  out.v_w_i = state.v_w_i - g_w * dt - (out.q_w_i * d.v);
+  out.p_w_i = state.p_w_i - out.v_w_i * dt - 0.5 * g_w * dt * dt - (out.q_w_i * d.p);
+  return out;
+}
+
 }  // namespace crvios::optimization

@@ -149,11 +149,18 @@ bool Marginalizer::add_residual(const ceres::CostFunction& cost, const ceres::Lo
   return true;
 }
 
+bool Marginalizer::add_kept_residual(const ceres::CostFunction& cost, const ceres::LossFunction* loss,
+                                     const std::vector<double*>& blocks) {
+  if (!add_residual(cost, loss, blocks)) return false;
+  residuals_.back().kept_only = true;
+  return true;
+}
+
 std::unique_ptr<MarginalizationPrior> Marginalizer::marginalize() const {
   if (marginalized_.empty()) throw std::logic_error("Marginalizer::marginalize: no block to marginalize");
   for (const Linearized& lin : residuals_) {
     const bool touches = std::any_of(lin.blocks.begin(), lin.blocks.end(), [&](double* b) { return marginalized(b); });
-    if (!touches) throw std::logic_error("Marginalizer::marginalize: a residual touches no marginalized block");
+    if (!touches && !lin.kept_only) throw std::logic_error("Marginalizer::marginalize: a residual touches no marginalized block");
   }
   // Two stages, one result: the marginalized blocks that share no residual
   // with one another (the landmarks anchored in a leaving frame, its

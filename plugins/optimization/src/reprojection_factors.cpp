@@ -89,19 +89,29 @@ InverseDepthFactor::InverseDepthFactor(std::shared_ptr<const core::CameraModel> 
   inv_sigma_ = 1.0 / sigma_px;
 }
 
-bool InverseDepthFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+namespace {
+
+/// The inverse-depth residual of anchor bearing f_a observed at uv, with the
+/// Jacobians of blocks 0-3 where wanted; *J_r_pca (if given) is d r / d p_ca,
+/// through which the time-offset factor adds its column.
+bool inverse_depth_residual(const core::CameraModel& camera, const Eigen::Vector3d& f_a, const Eigen::Vector2d& uv,
+                            double inv_sigma, double const* const* parameters, double* residuals, double** jacobians,
+                            Matrix23* J_r_pca) {
   const double rho = parameters[3][0];
   if (!(rho > 0.0)) return false;
   const Rigid T_w_ba = rigid(parameters[0]);
   const Rigid T_b_c = rigid(parameters[2]);
-  const Eigen::Vector3d p_ca = f_a_ / rho;
+  const Eigen::Vector3d p_ca = f_a / rho;
   const Eigen::Vector3d p_ba = T_b_c.R * p_ca + T_b_c.p;
   const Eigen::Vector3d p_w = T_w_ba.R * p_ba + T_w_ba.p;
   TargetView view;
-  if (!view_from_target(*camera_, rigid(parameters[1]), T_b_c, p_w, uv_, inv_sigma_, residuals, jacobians != nullptr,
-                        view)) {
+  const bool want = jacobians != nullptr || J_r_pca != nullptr;
+  if (!view_from_target(camera, rigid(parameters[1]), T_b_c, p_w, uv, inv_sigma, residuals, want, view)) {
     return false;
   }
+  if (!want) return true;
+  const Eigen::Matrix3d R_ct_ca = view.R_c_w * T_w_ba.R * T_b_c.R;
+  if (J_r_pca != nullptr) *J_r_pca = view.J_r_pc * R_ct_ca;
   if (jacobians == nullptr) return true;
 
   if (jacobians[0] != nullptr) {
@@ -111,7 +121,6 @@ bool InverseDepthFactor::Evaluate(double const* const* parameters, double* resid
     write_lifted_pose_jacobian(J, jacobians[0]);
   }
   if (jacobians[1] != nullptr) write_lifted_pose_jacobian(target_pose_jacobian(view), jacobians[1]);
-  const Eigen::Matrix3d R_ct_ca = view.R_c_w * T_w_ba.R * T_b_c.R;
   if (jacobians[2] != nullptr) {
     // T_b_c enters twice: where the anchor ray leaves the anchor camera, and
     // where the point enters the target camera.
@@ -121,7 +130,41 @@ bool InverseDepthFactor::Evaluate(double const* const* parameters, double* resid
     write_lifted_pose_jacobian(view.J_r_pc * J_pc, jacobians[2]);
   }
   if (jacobians[3] != nullptr) {
-    Eigen::Map<Eigen::Vector2d>{jacobians[3]} = view.J_r_pc * R_ct_ca * (-f_a_ / (rho * rho));
+    Eigen::Map<Eigen::Vector2d>{jacobians[3]} = view.J_r_pc * R_ct_ca * (-f_a / (rho * rho));
+  }
+  return true;
+}
+
+}  // namespace
+
+bool InverseDepthFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  return inverse_depth_residual(*camera_, f_a_, uv_, inv_sigma_, parameters, residuals, jacobians, nullptr);
+}
+
+InverseDepthTdFactor::InverseDepthTdFactor(std::shared_ptr<const core::CameraModel> camera,
+                                           const Eigen::Vector2d& anchor_normalized, const ObservationTiming& anchor,
+                                           const Eigen::Vector2d& target_uv, const ObservationTiming& target,
+                                           double sigma_px)
+    : camera_(std::move(camera)), n_a_(anchor_normalized), uv_(target_uv), anchor_(anchor), target_(target) {
+  check_arguments(camera_, sigma_px, "InverseDepthTdFactor");
+  inv_sigma_ = 1.0 / sigma_px;
+}
+
+bool InverseDepthTdFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  const double td = parameters[4][0];
+  const Eigen::Vector2d n_a = n_a_ - (td - anchor_.td_s) * anchor_.velocity;
+  const Eigen::Vector3d f_a(n_a.x(), n_a.y(), 1.0);
+  const Eigen::Vector2d uv = uv_ - (td - target_.td_s) * target_.velocity;
+  const bool want_td = jacobians != nullptr && jacobians[4] != nullptr;
+  Matrix23 J_r_pca;
+  if (!inverse_depth_residual(*camera_, f_a, uv, inv_sigma_, parameters, residuals, jacobians,
+                              want_td ? &J_r_pca : nullptr)) {
+    return false;
+  }
+  if (want_td) {
+    // d p_ca / d t_d = -(v_a, 0) / rho; d(-uv) / d t_d = w_t, whitened.
+    const Eigen::Vector3d d_pca(-anchor_.velocity.x() / parameters[3][0], -anchor_.velocity.y() / parameters[3][0], 0.0);
+    Eigen::Map<Eigen::Vector2d>{jacobians[4]} = J_r_pca * d_pca + inv_sigma_ * target_.velocity;
   }
   return true;
 }

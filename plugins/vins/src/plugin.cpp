@@ -3,13 +3,16 @@
 // window (backend/sliding_window.hpp), behind the crvios C ABI through the
 // shared estimator glue.
 #include <crvios/common/frontend/tracker_stages.hpp>
+#include <crvios/calibration_estimate.h>
 #include <crvios/common/plugin/estimator_plugin.hpp>
 #include <crvios/core/time/cpu_clock.hpp>
 #include <crvios/params.h>
 #include <crvios/vins/backend/sliding_window.hpp>
 
 #include <cstdio>
+#include <map>
 #include <memory>
+#include <utility>
 
 namespace {
 
@@ -91,6 +94,14 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
                                           6.0, false, false});
     p_estimate_extrinsic_ = declare_param({"vins.estimate_extrinsic", "refine the camera-IMU extrinsic online (1) or hold it (0)",
                                            "", 0, 1, 1, true, false});
+    // msckf's ids and meaning: t_imu = t_cam + t_d, the prior around the
+    // calibration's time_offset_ns. Held by default: online t_d costs a
+    // little where the rig is synchronized (plugins/vins/README.md).
+    p_calib_time_offset_ = declare_param({"calibration.time_offset",
+                                          "estimate the camera-IMU time offset t_d online (1) or hold it (0)", "", 0, 1,
+                                          0, true, false});
+    p_calib_time_offset_std_ = declare_param(
+        {"calibration.time_offset_std_ms", "prior std of t_d", "ms", 0.1, 100.0, 20.0, false, false});
     p_imu_walk_scale_ = declare_param({"vins.imu_walk_scale", "factor on the calibrated bias random walks", "", 0.1,
                                        100.0, 1.0, false, false});
     // VINS-Mono's `freq` (10 Hz in its EuRoC file, on the 20 Hz cameras):
@@ -128,6 +139,10 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     opt.imu_noise.gyro_random_walk = walk * imu.gyro_random_walk;
     opt.imu_noise.accel_random_walk = walk * imu.accel_random_walk;
     opt.estimate_extrinsic = param(p_estimate_extrinsic_) > 0.5;
+    opt.time_offset_s = 1e-9 * static_cast<double>(calibration().cameras[0].time_offset_ns);
+    opt.estimate_time_offset = param(p_calib_time_offset_) > 0.5;
+    estimate_time_offset_ = opt.estimate_time_offset;
+    opt.time_offset_std_s = param(p_calib_time_offset_std_) * 1e-3;
     solve_every_ = static_cast<int>(param(p_solve_every_));
     opt.init.gravity = imu.gravity_magnitude;
     // VINS-Mono's thresholds are in pixels at its virtual focal length 460;
@@ -167,18 +182,46 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
                                                        : Eigen::Matrix3d::Identity();
     const std::vector<crvios::common::FeatureObservation>& obs =
         tracker_->process(images.t_ns, images.cam0, images.cam1, R_pred);
+    // Image-plane velocities against the previous frame, as VINS-Mono's
+    // tracker: the time-offset factor moves each observation along them.
+    std::swap(older_features_, previous_features_);
+    std::swap(previous_features_, features_);
     features_.clear();
-    for (const auto& o : obs) features_.emplace(o.id, crvios::vins::FeaturePoint{o.n0, o.uv0});
+    const double dt_s = prev_frame_ns_ >= 0 ? 1e-9 * static_cast<double>(images.t_ns - prev_frame_ns_) : 0.0;
+    for (const auto& o : obs) {
+      crvios::vins::FeaturePoint point{o.n0, o.uv0};
+      const auto before = previous_features_.find(o.id);
+      if (dt_s > 0.0 && before != previous_features_.end()) {
+        point.n_velocity = (o.n0 - before->second.n) / dt_s;
+        point.uv_velocity = (o.uv0 - before->second.uv) / dt_s;
+      }
+      features_.emplace(o.id, point);
+    }
+    if (estimate_time_offset_ && previous_given_ && older_frame_ns_ >= 0) {
+      // The window's newest frame (the previous one) now has a frame on
+      // either side: central differences, centred on it and with half the
+      // noise of the one-sided ones (noise in the velocity biases t_d
+      // towards zero, as any noisy regressor does).
+      const double span_s = 1e-9 * static_cast<double>(images.t_ns - older_frame_ns_);
+      std::map<uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>> central;
+      for (const auto& [id, now] : features_) {
+        const auto older = older_features_.find(id);
+        if (older == older_features_.end() || previous_features_.count(id) == 0) continue;
+        central.emplace(id, std::make_pair((now.n - older->second.n) / span_s, (now.uv - older->second.uv) / span_s));
+      }
+      window_->set_newest_velocities(central);
+    }
+    older_frame_ns_ = prev_frame_ns_;
     const int64_t fe1 = crvios::core::thread_cpu_ns();
     prev_frame_ns_ = images.t_ns;
     last_t_ns_ = images.t_ns;
     // Frames since the last solve; the first frame is solved.
     const bool solve = frames_since_solve_ < 0 || frames_since_solve_ + 1 >= solve_every_;
+    previous_given_ = solve;
     frames_since_solve_ = solve ? 0 : frames_since_solve_ + 1;
     if (!solve) {
       // Not solved: the estimate is the window's newest state propagated to
       // this frame (estimate()); the stats say no solve ran.
-      solved_this_frame_ = false;
       lost_this_frame_ = false;
       crvios::common::plugin::add_tracker_stats(tracker_->stats(), false, stats);
       stage_index_.add(tracker_->stats(), crvios::vins::WindowReport{}, stages());
@@ -188,7 +231,6 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
       stats.backend_ns = 0;
       return CRVIOS_OK;
     }
-    solved_this_frame_ = true;
     const crvios::vins::WindowReport report = window_->process_frame(images.t_ns, features_);
     const int64_t be1 = crvios::core::thread_cpu_ns();
     lost_this_frame_ = report.reset;
@@ -227,10 +269,26 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     return CRVIOS_OK;
   }
 
+  uint32_t calibration_estimated() const override {
+    return (param(p_estimate_extrinsic_) > 0.5 ? CRVIOS_CALIBRATION_EXTRINSICS : 0u) |
+           (param(p_calib_time_offset_) > 0.5 ? CRVIOS_CALIBRATION_TIME_OFFSET : 0u);
+  }
+
+  std::optional<CalibrationEstimate> calibration_estimate() const override {
+    if (!window_ || !window_->initialized()) return std::nullopt;
+    CalibrationEstimate c;
+    c.time_offset_s = window_->time_offset_s();
+    c.T_i_c[0] = window_->T_i_c();
+    c.T_i_c[1] = rig().T_i_c1;
+    return c;
+  }
+
   std::optional<StateEstimate> estimate() const override {
     if (!window_ || !(window_->initialized() || window_->warm_predicting()) || last_t_ns_ < 0) return std::nullopt;
-    StateEstimate e{solved_this_frame_ ? window_->newest_state() : window_->predict_state(last_t_ns_), std::nullopt,
-                    std::nullopt};
+    // The state at the frame's stamp on the IMU clock: its slot is at stamp
+    // + t_d, so a solved frame's state is propagated by -t_d (nothing when
+    // t_d is 0: predict_state then returns the newest slot's state).
+    StateEstimate e{window_->predict_state(last_t_ns_), std::nullopt, std::nullopt};
     e.state.t_ns = last_t_ns_;
     return e;
   }
@@ -239,15 +297,17 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
   crvios::common::plugin::FrontendParams frontend_{};
   std::unique_ptr<crvios::common::StereoTracker> tracker_;
   std::unique_ptr<SlidingWindow> window_;
-  crvios::vins::FrameFeatures features_;
+  crvios::vins::FrameFeatures features_, previous_features_, older_features_;
+  int64_t older_frame_ns_ = -1;
+  bool previous_given_ = false;  ///< the previous frame went to the window
+  bool estimate_time_offset_ = false;
   int64_t prev_frame_ns_ = -1, last_t_ns_ = -1;
   bool lost_this_frame_ = false;
-  bool solved_this_frame_ = true;
   int32_t window_states_ = 0;
   int solve_every_ = 1;
   int frames_since_solve_ = -1;
   size_t p_window_, p_max_iterations_, p_min_distance_, p_sigma_, p_parallax_, p_solver_time_, p_gyro_noise_scale_, p_accel_noise_scale_,
-      p_imu_walk_scale_, p_estimate_extrinsic_, p_solve_every_;
+      p_imu_walk_scale_, p_estimate_extrinsic_, p_solve_every_, p_calib_time_offset_, p_calib_time_offset_std_;
   VinsStages stage_index_{stages()};
 };
 

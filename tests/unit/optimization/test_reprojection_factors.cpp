@@ -110,6 +110,51 @@ TEST_CASE("reprojection factors: analytic Jacobians match central differences on
   CHECK(worst_point < 1e-6);
 }
 
+TEST_CASE("time-offset factor: analytic Jacobians (t_d included) match central differences") {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> v(-0.5, 0.5), w(-150.0, 150.0), td(-0.03, 0.03);
+  double worst = 0.0;
+  for (const auto& camera : cameras()) {
+    for (int trial = 0; trial < 20; ++trial) {
+      const Scene s = random_scene(rng);
+      const Eigen::Vector2d uv = camera->project(s.p_ct) + Eigen::Vector2d(1.0, -0.5);
+      const ObservationTiming anchor{{v(rng), v(rng)}, td(rng)}, target{{w(rng), w(rng)}, td(rng)};
+      const InverseDepthTdFactor factor(camera, s.anchor_normalized, anchor, uv, target, 1.0);
+      worst = std::max(worst, jacobian_error(factor, {s.pose_a, s.pose_t, s.T_b_c, {s.rho}, {td(rng)}},
+                                             {true, true, true, false, false}));
+    }
+  }
+  std::printf("time-offset factor Jacobians: worst relative error %.2e (40 states)\n", worst);
+  CHECK(worst < 1e-6);
+}
+
+TEST_CASE("time-offset factor: at each slot's own t_d it is the inverse-depth factor; moved observations cancel") {
+  std::mt19937 rng(13);
+  for (const auto& camera : cameras()) {
+    const Scene s = random_scene(rng);
+    const Eigen::Vector2d uv = camera->project(s.p_ct);
+    const double rho[] = {s.rho};
+    const double td_slots = 0.004;
+    const ObservationTiming anchor{{0.3, -0.2}, td_slots}, target{{80.0, 40.0}, td_slots};
+    const InverseDepthTdFactor factor(camera, s.anchor_normalized, anchor, uv, target, 1.5);
+    const InverseDepthFactor plain(camera, s.anchor_normalized, uv, 1.5);
+    double td[] = {td_slots};
+    const double* with_td[] = {s.pose_a.data(), s.pose_t.data(), s.T_b_c.data(), rho, td};
+    Eigen::Vector2d r, r_plain;
+    REQUIRE(factor.Evaluate(with_td, r.data(), nullptr));
+    REQUIRE(plain.Evaluate(with_td, r_plain.data(), nullptr));
+    CHECK((r - r_plain).norm() < 1e-12);
+    // The target observed 10 ms later along its velocity: t_d 10 ms later
+    // than the slot's moves it back onto the prediction.
+    const Eigen::Vector2d moved = uv + 0.010 * target.velocity;
+    const ObservationTiming still{{0.0, 0.0}, td_slots};
+    const InverseDepthTdFactor late(camera, s.anchor_normalized, still, moved, target, 1.5);
+    td[0] = td_slots + 0.010;
+    REQUIRE(late.Evaluate(with_td, r.data(), nullptr));
+    CHECK(r.norm() < 1e-9);
+  }
+}
+
 TEST_CASE("reprojection factors refuse points behind the camera and bad arguments") {
   std::mt19937 rng(9);
   const auto camera = cameras()[0];

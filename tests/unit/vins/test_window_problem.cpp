@@ -73,7 +73,8 @@ TEST_CASE("window problem: a point behind a camera sits out the solve, the rest 
   Scene scene;
   crvios::vins::backend::ProblemSettings settings;
   settings.estimate_extrinsic = false;
-  WindowProblem problem(settings, scene.camera, scene.T_i_c);
+  double td_s = 0.0;  // not estimated: not in the problem
+  WindowProblem problem(settings, scene.camera, scene.T_i_c, td_s);
   problem.build(scene.slots, kSlots, scene.tracks);
   const double error_before = std::abs(scene.slots[2].pose[0] - true_p_w_c(2).x());
   const crvios::vins::backend::SolveResult result = problem.solve(scene.slots, kSlots, nullptr);

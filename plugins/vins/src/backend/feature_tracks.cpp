@@ -84,24 +84,26 @@ void FeatureTracks::drop_second_newest(int newest) {
 
 namespace {
 
-std::vector<common::BearingObservation> bearings(const Track& track, const std::vector<Eigen::Isometry3d>& T_w_c) {
+std::vector<common::BearingObservation> bearings(const Track& track, const std::vector<Eigen::Isometry3d>& T_w_c,
+                                                 double td_s) {
   std::vector<common::BearingObservation> out;
   const Eigen::Isometry3d& T_w_a = T_w_c[static_cast<size_t>(track.anchor)];
   for (size_t k = 0; k < track.observations.size(); ++k) {
     const Eigen::Isometry3d T_c_a = T_w_c[static_cast<size_t>(track.anchor) + k].inverse() * T_w_a;
-    out.push_back({T_c_a.linear(), T_c_a.translation(), track.observations[k].n});
+    out.push_back({T_c_a.linear(), T_c_a.translation(), track.observations[k].n_at(td_s)});
   }
   return out;
 }
 
 }  // namespace
 
-void FeatureTracks::triangulate(const std::vector<Eigen::Isometry3d>& T_w_c, double min_depth, double max_depth) {
+void FeatureTracks::triangulate(const std::vector<Eigen::Isometry3d>& T_w_c, double min_depth, double max_depth,
+                                double td_s) {
   for (auto& [id, track] : tracks_) {
     if (track.inverse_depth > 0.0 || track.observations.size() < 2) continue;
     if (track.last_slot() >= static_cast<int>(T_w_c.size())) continue;
     Eigen::Vector3d p_a;
-    if (!common::triangulate_linear(bearings(track, T_w_c), &p_a)) continue;
+    if (!common::triangulate_linear(bearings(track, T_w_c, td_s), &p_a)) continue;
     if (std::isfinite(p_a.z()) && p_a.z() >= min_depth && p_a.z() <= max_depth) track.inverse_depth = 1.0 / p_a.z();
   }
 }
@@ -115,6 +117,16 @@ void FeatureTracks::set_depths_from_points(const std::map<uint64_t, Eigen::Vecto
     if (it == p_w.end()) continue;
     const double z = (T_w_c[static_cast<size_t>(track.anchor)].inverse() * it->second).z();
     if (std::isfinite(z) && z >= min_depth && z <= max_depth) track.inverse_depth = 1.0 / z;
+  }
+}
+
+void FeatureTracks::set_velocities(int slot,
+                                   const std::map<uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>>& velocities) {
+  for (const auto& [id, v] : velocities) {
+    const auto it = tracks_.find(id);
+    if (it == tracks_.end() || it->second.last_slot() != slot) continue;
+    it->second.observations.back().n_velocity = v.first;
+    it->second.observations.back().uv_velocity = v.second;
   }
 }
 

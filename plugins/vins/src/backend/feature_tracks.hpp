@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <map>
+#include <utility>
 #include <vector>
 
 namespace crvios::vins::backend {
@@ -49,9 +50,15 @@ class FeatureTracks {
 
   /// Linear triangulation (least squares over every observation, in the
   /// anchor frame) of the tracks with at least two observations and no
-  /// depth yet; T_w_c[k] is slot k's camera pose. Depths outside
+  /// depth yet; T_w_c[k] is slot k's camera pose, td_s the time offset the
+  /// observations are moved to (FeaturePoint::n_at). Depths outside
   /// [min_depth, max_depth] are left untriangulated.
-  void triangulate(const std::vector<Eigen::Isometry3d>& T_w_c, double min_depth, double max_depth);
+  void triangulate(const std::vector<Eigen::Isometry3d>& T_w_c, double min_depth, double max_depth, double td_s);
+
+  /// The newest observations (slot `slot`) of the tracks in `velocities`
+  /// get those image-plane velocities (n, uv per second): the plugin's
+  /// central differences once the next frame is tracked.
+  void set_velocities(int slot, const std::map<uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>>& velocities);
 
   /// Sets depths from landmarks in w (after initialization).
   void set_depths_from_points(const std::map<uint64_t, Eigen::Vector3d>& p_w, const std::vector<Eigen::Isometry3d>& T_w_c,

@@ -26,6 +26,7 @@ struct SlidingWindow::Impl {
   Eigen::Isometry3d T_i_c;
   std::array<double, 7> T_i_c_block{};
   Eigen::Vector3d g_w;
+  double td_s = 0.0;  ///< t_d, the time-offset block when estimated
 
   std::vector<Slot> slots;  ///< W + 1, addresses fixed for the window's life
   int count = 0;            ///< slots in use
@@ -67,6 +68,7 @@ SlidingWindow::SlidingWindow(const WindowOptions& options, std::shared_ptr<const
   s.T_i_c = T_i_c;
   optimization::set_pose(s.T_i_c_block.data(), T_i_c.translation(), Eigen::Quaterniond(T_i_c.linear()));
   s.g_w = Eigen::Vector3d(0.0, 0.0, -options.gravity);
+  s.td_s = options.time_offset_s;
   s.slots.resize(static_cast<size_t>(s.capacity()));
 }
 
@@ -79,22 +81,10 @@ void SlidingWindow::add_imu(const common::ImuMeasurement& sample) {
 
 std::shared_ptr<optimization::ImuPreintegration> SlidingWindow::Impl::preintegrate(
     int64_t t0_ns, int64_t t1_ns, const optimization::ImuBias& bias) const {
-  if (imu.empty() || t1_ns <= t0_ns) return nullptr;
-  std::vector<common::ImuMeasurement> samples(imu.begin(), imu.end());
   // A short gap at either end (the IMU stream starting or lagging by a
-  // sample) is bridged by holding the nearest sample.
-  if (samples.front().t_ns > t0_ns) {
-    common::ImuMeasurement held = samples.front();
-    held.t_ns = t0_ns;
-    samples.insert(samples.begin(), held);
-  }
-  if (samples.back().t_ns < t1_ns) {
-    common::ImuMeasurement held = samples.back();
-    held.t_ns = t1_ns;
-    samples.push_back(held);
-  }
-  return std::make_shared<optimization::ImuPreintegration>(
-      optimization::preintegrate(samples, t0_ns, t1_ns, options.imu_noise, bias));
+  // sample, or a slot at stamp + t_d past the newest sample) is bridged by
+  // holding the nearest sample.
+  return optimization::preintegrate_bridged({imu.begin(), imu.end()}, t0_ns, t1_ns, options.imu_noise, bias);
 }
 
 void SlidingWindow::Impl::trim_imu(int64_t t_ns) {
@@ -108,12 +98,23 @@ bool SlidingWindow::Impl::second_newest_is_keyframe(int newest, int tracked) con
   return parallax < 0.0 || parallax >= options.keyframe_parallax;
 }
 
-WindowReport SlidingWindow::process_frame(int64_t t_ns, const FrameFeatures& features) {
+WindowReport SlidingWindow::process_frame(int64_t stamp_ns, const FrameFeatures& stamped) {
   Impl& s = *impl_;
   WindowReport report;
+  int64_t t_ns = stamp_ns + static_cast<int64_t>(std::llround(s.td_s * 1e9));
   if (s.count > 0 && t_ns <= s.slots[static_cast<size_t>(s.count - 1)].t_ns) {
-    throw std::invalid_argument("vins: frame times must increase");
+    const int64_t previous = s.slots[static_cast<size_t>(s.count - 1)].t_ns;
+    // An estimated t_d that fell by more than the frame gap would put the
+    // slot before its predecessor: it stays just after it instead.
+    if (!s.options.estimate_time_offset || stamp_ns <= previous - static_cast<int64_t>(std::llround(s.td_s * 1e9))) {
+      throw std::invalid_argument("vins: frame times must increase");
+    }
+    t_ns = previous + 1000000;
   }
+  // Each observation remembers the t_d its slot time was taken with.
+  FrameFeatures features = stamped;
+  const double slot_td_s = 1e-9 * static_cast<double>(t_ns - stamp_ns);
+  for (auto& [id, point] : features) point.td_s = slot_td_s;
   if (s.warm && s.count == 0 && t_ns < s.warm->t_ns) return report;  // before the warm state: not used
   const int64_t t_pre0 = core::thread_cpu_ns();
   const int n = s.count;
@@ -151,7 +152,9 @@ WindowReport SlidingWindow::process_frame(int64_t t_ns, const FrameFeatures& fea
     slot.set_nav_state(common::NavState{});
   }
   s.count = n + 1;
-  s.trim_imu(t_ns);
+  // The frame's own stamp may lie before its slot (t_d > 0): the IMU from
+  // there stays for predict_state.
+  s.trim_imu(std::min(t_ns, stamp_ns));
   const int tracked = s.tracks.add_frame(n, features);
   report.keyframe = s.second_newest_is_keyframe(n, tracked);
   report.preintegration_ns = core::thread_cpu_ns() - t_pre0;
@@ -230,7 +233,7 @@ void SlidingWindow::Impl::optimize(WindowReport& report) {
                                 options.repropagate_accel);
     }
   }
-  tracks.triangulate(backend::camera_poses(slots, count, T_i_c), options.min_depth, options.max_depth);
+  tracks.triangulate(backend::camera_poses(slots, count, T_i_c), options.min_depth, options.max_depth, td_s);
   const int64_t t1 = core::thread_cpu_ns();
 
   backend::ProblemSettings settings;
@@ -244,7 +247,10 @@ void SlidingWindow::Impl::optimize(WindowReport& report) {
   // the solution is moved back to slot 0's yaw and position before the solve.
   const Eigen::Isometry3d T_w_i0_before = slots[0].T_w_i();
   settings.estimate_extrinsic = options.estimate_extrinsic;
-  WindowProblem problem(settings, camera, T_i_c_block);
+  settings.estimate_time_offset = options.estimate_time_offset;
+  settings.time_offset_prior_s = options.time_offset_s;
+  settings.time_offset_std_s = options.time_offset_std_s;
+  WindowProblem problem(settings, camera, T_i_c_block, td_s);
   problem.build(slots, count, tracks);
   const backend::SolveResult solved = problem.solve(slots, count, &prior);
   if (options.estimate_extrinsic) {
@@ -304,7 +310,8 @@ void SlidingWindow::Impl::remove_outliers() {
       ++it;
       continue;
     }
-    const Eigen::Vector2d& n0 = track.observations[0].n;
+    // The observations at the current t_d, as the solve saw them.
+    const Eigen::Vector2d n0 = track.observations[0].n_at(td_s);
     const Eigen::Vector3d p_w =
         T_w_c[static_cast<size_t>(track.anchor)] * (Eigen::Vector3d(n0.x(), n0.y(), 1.0) / track.inverse_depth);
     bool bad = !std::isfinite(track.inverse_depth) || 1.0 / track.inverse_depth < options.min_depth;
@@ -314,7 +321,7 @@ void SlidingWindow::Impl::remove_outliers() {
         bad = true;
         break;
       }
-      bad = (camera->project(p_c) - track.observations[k].uv).norm() > options.outlier_px;
+      bad = (camera->project(p_c) - track.observations[k].uv_at(td_s)).norm() > options.outlier_px;
     }
     if (bad) {
       it = tracks.tracks().erase(it);
@@ -382,6 +389,7 @@ void SlidingWindow::Impl::reset_window(int64_t t_ns, const FrameFeatures& featur
   slots[0].set_nav_state(common::NavState{});
   tracks.add_frame(0, features);
   frames_since_attempt = 0;
+  td_s = options.time_offset_s;  // as VINS-Mono's clearState
 }
 
 bool SlidingWindow::initialized() const { return impl_->initialized; }
@@ -397,17 +405,8 @@ common::NavState SlidingWindow::newest_state() const {
 
 common::NavState SlidingWindow::predict_state(int64_t t_ns) const {
   const Impl& s = *impl_;
-  common::NavState st = newest_state();
-  if (s.count == 0 || t_ns <= st.t_ns) return st;
-  const Slot& newest = s.slots[static_cast<size_t>(s.count - 1)];
-  const std::shared_ptr<optimization::ImuPreintegration> imu = s.preintegrate(newest.t_ns, t_ns, newest.bias());
-  if (!imu) return st;
-  const common::ImuKinematics k = imu->predict({st.q_w_i, st.p_w_i, st.v_w_i}, newest.bias(), s.g_w);
-  st.q_w_i = k.q_w_i;
-  st.p_w_i = k.p_w_i;
-  st.v_w_i = k.v_w_i;
-  st.t_ns = t_ns;
-  return st;
+  if (s.count == 0) return newest_state();
+  return optimization::propagate_to(newest_state(), {s.imu.begin(), s.imu.end()}, t_ns, s.options.imu_noise, s.g_w);
 }
 
 Eigen::Matrix3d SlidingWindow::predict_camera_rotation(int64_t t0_ns, int64_t t1_ns) const {
@@ -418,6 +417,13 @@ Eigen::Matrix3d SlidingWindow::predict_camera_rotation(int64_t t0_ns, int64_t t1
   return s.T_i_c.linear().transpose() * R_i0_i1 * s.T_i_c.linear();
 }
 
+double SlidingWindow::time_offset_s() const { return impl_->td_s; }
+
+void SlidingWindow::set_newest_velocities(
+    const std::map<uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>>& velocities) {
+  if (impl_->count > 0) impl_->tracks.set_velocities(impl_->count - 1, velocities);
+}
+Eigen::Isometry3d SlidingWindow::T_i_c() const { return impl_->T_i_c; }
 void SlidingWindow::set_max_iterations(int n) { impl_->options.max_iterations = n < 1 ? 1 : n; }
 int SlidingWindow::resets() const { return impl_->resets; }
 const WindowOptions& SlidingWindow::options() const { return impl_->options; }

@@ -5,21 +5,42 @@
 #include <crvios/optimization/solver_options.hpp>
 
 #include <ceres/problem.h>
+#include <ceres/sized_cost_function.h>
 #include <ceres/solver.h>
 
 #include <algorithm>
 
 namespace crvios::vins::backend {
 
+namespace {
+
+/// (x - mean) / std on one scalar block: t_d's prior from the calibration.
+class ScalarPrior final : public ceres::SizedCostFunction<1, 1> {
+ public:
+  ScalarPrior(double mean, double std) : mean_(mean), inv_std_(1.0 / std) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    residuals[0] = inv_std_ * (parameters[0][0] - mean_);
+    if (jacobians != nullptr && jacobians[0] != nullptr) jacobians[0][0] = inv_std_;
+    return true;
+  }
+
+ private:
+  double mean_, inv_std_;
+};
+
+}  // namespace
+
 bool Prior::touches(const double* block) const {
   return cost && std::find(blocks.begin(), blocks.end(), block) != blocks.end();
 }
 
 WindowProblem::WindowProblem(const ProblemSettings& settings, std::shared_ptr<const core::CameraModel> camera,
-                             std::array<double, 7>& T_i_c_block)
+                             std::array<double, 7>& T_i_c_block, double& td_block)
     : settings_(settings),
       camera_(std::move(camera)),
       T_i_c_block_(T_i_c_block),
+      td_block_(td_block),
+      td_prior_(std::make_unique<ScalarPrior>(settings.time_offset_prior_s, settings.time_offset_std_s)),
       loss_(std::make_unique<ceres::CauchyLoss>(settings.cauchy_scale)) {}
 
 void WindowProblem::build(std::vector<Slot>& slots, int count, FeatureTracks& tracks) {
@@ -44,11 +65,19 @@ void WindowProblem::build(std::vector<Slot>& slots, int count, FeatureTracks& tr
     bool any = false;
     for (size_t k = 1; k < track.observations.size(); ++k) {
       Residual r;
-      r.cost = std::make_unique<optimization::InverseDepthFactor>(camera_, track.observations[0].n,
-                                                                    track.observations[k].uv, settings_.sigma_px);
+      const FeaturePoint& a = track.observations[0];
+      const FeaturePoint& t = track.observations[k];
       r.robust = true;
       r.blocks = {anchor_pose, slots[static_cast<size_t>(track.anchor) + k].pose.data(), T_i_c_block_.data(),
                   &track.inverse_depth};
+      if (settings_.estimate_time_offset) {
+        r.cost = std::make_unique<optimization::InverseDepthTdFactor>(
+            camera_, a.n, optimization::ObservationTiming{a.n_velocity, a.td_s}, t.uv,
+            optimization::ObservationTiming{t.uv_velocity, t.td_s}, settings_.sigma_px);
+        r.blocks.push_back(&td_block_);
+      } else {
+        r.cost = std::make_unique<optimization::InverseDepthFactor>(camera_, a.n, t.uv, settings_.sigma_px);
+      }
       // Ceres stops before its first iteration when any residual fails at
       // the initial point, so one point behind one camera of the window
       // (a newly added frame's predicted pose, an outlier depth) would
@@ -85,6 +114,12 @@ SolveResult WindowProblem::solve(std::vector<Slot>& slots, int count, Prior* pri
   // prior carries what earlier windows saw of it.
   if (!settings_.estimate_extrinsic || !(prior && prior->cost)) problem.SetParameterBlockConstant(T_i_c_block_.data());
   for (double* rho : depth_blocks_) problem.AddParameterBlock(rho, 1);
+  td_prior_used_ = false;
+  if (settings_.estimate_time_offset) {
+    problem.AddParameterBlock(&td_block_, 1);
+    td_prior_used_ = !(prior && prior->touches(&td_block_));
+    if (td_prior_used_) problem.AddResidualBlock(td_prior_.get(), nullptr, &td_block_);
+  }
   for (Residual& r : residuals_) problem.AddResidualBlock(r.cost.get(), r.robust ? loss_.get() : nullptr, r.blocks);
   if (prior && prior->cost) {
     problem.AddResidualBlock(prior->cost.get(), nullptr, prior->blocks);
@@ -132,6 +167,9 @@ Prior WindowProblem::marginalize_oldest(std::vector<Slot>& slots, Prior* prior) 
   }
   Prior out;
   if (added == 0) return out;
+  // t_d is kept (never marginalized); its calibration prior, in the problem
+  // until now, goes into the new prior once and leaves the problem.
+  if (td_prior_used_) m.add_kept_residual(*td_prior_, nullptr, {&td_block_});
   out.cost = m.marginalize();
   if (out.cost) out.blocks = out.cost->parameter_blocks();
   return out;

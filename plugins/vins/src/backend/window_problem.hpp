@@ -38,6 +38,13 @@ struct ProblemSettings {
   /// The camera-IMU extrinsic is a free block (refined online, kept in the
   /// prior); false: held at its value.
   bool estimate_extrinsic = true;
+  /// The camera-IMU time offset t_d is a free block: every reprojection
+  /// factor is InverseDepthTdFactor, and t_d has a prior (mean, std, s)
+  /// until the marginalization prior holds it; false: t_d is not in the
+  /// problem (the slots' times carry the held value).
+  bool estimate_time_offset = false;
+  double time_offset_prior_s = 0.0;
+  double time_offset_std_s = 0.02;
 };
 
 struct SolveResult {
@@ -51,8 +58,9 @@ struct SolveResult {
 
 class WindowProblem {
  public:
+  /// td_block: t_d in seconds (used when settings.estimate_time_offset).
   WindowProblem(const ProblemSettings& settings, std::shared_ptr<const core::CameraModel> camera,
-                std::array<double, 7>& T_i_c_block);
+                std::array<double, 7>& T_i_c_block, double& td_block);
 
   /// Factors of slots 0..count-1: IMU factors between consecutive slots
   /// that have an IMU link, and the reprojection factors of every track
@@ -65,12 +73,14 @@ class WindowProblem {
 
   /// Solves with the prior (if any); without a prior slot 0's pose is held
   /// fixed (the gauge; otherwise the prior fixes what is observable and the
-  /// caller re-anchors yaw and position).
+  /// caller re-anchors yaw and position). With t_d estimated and a prior
+  /// that does not hold it yet, t_d's own prior is added.
   SolveResult solve(std::vector<Slot>& slots, int count, Prior* prior);
 
   /// The prior after slot 0 leaves: its IMU factor, the reprojection factors
   /// of the tracks anchored in it and the old prior, with slot 0's states
-  /// and those tracks' inverse depths marginalized. Addresses are those
+  /// and those tracks' inverse depths marginalized; t_d's own prior, if
+  /// this solve had it, moves into the new prior. Addresses are those
   /// before the slide; shift_prior_blocks maps them afterwards.
   Prior marginalize_oldest(std::vector<Slot>& slots, Prior* prior) const;
   /// The prior after slot `dropped` is removed (only the old prior's
@@ -88,6 +98,9 @@ class WindowProblem {
   ProblemSettings settings_;
   std::shared_ptr<const core::CameraModel> camera_;
   std::array<double, 7>& T_i_c_block_;
+  double& td_block_;
+  std::unique_ptr<ceres::CostFunction> td_prior_;  ///< t_d's prior from the calibration
+  bool td_prior_used_ = false;                     ///< in the last solve
   optimization::PoseManifold pose_manifold_;
   std::unique_ptr<ceres::LossFunction> loss_;
   std::vector<Residual> residuals_;

@@ -73,6 +73,10 @@ struct EstimatorOptions {
   /// Failure: an extrinsic estimate this far from the calibration.
   double extrinsic_max_rot_rad = 3.0 * 3.14159265358979323846 / 180.0;
   double extrinsic_max_trans_m = 0.05;
+  /// The camera-IMU time offset t_d, held (t_imu = t_cam + t_d): a frame
+  /// stamped t is a window frame at IMU time t + t_d; IMU missing up to
+  /// there (t_d > 0) is bridged by holding the newest sample.
+  int64_t time_offset_ns = 0;
 };
 
 struct FrameReport {
@@ -106,8 +110,9 @@ class Estimator {
   /// stays the given one) with these standard deviations on tilt (rad),
   /// velocity (m/s) and the biases; the static initializer never runs.
   void initialize_from(const common::NavState& state, const common::StartSigmas& sigmas);
-  /// One stereo frame (CV_8UC1 images, cam0 and cam1 at t_ns).
-  FrameReport process_frame(int64_t t_ns, const cv::Mat& cam0, const cv::Mat& cam1);
+  /// One stereo frame (CV_8UC1 images, cam0 and cam1 stamped stamp_ns on
+  /// the camera clock: taken at IMU time stamp_ns + time_offset_ns).
+  FrameReport process_frame(int64_t stamp_ns, const cv::Mat& cam0, const cv::Mat& cam1);
 
   /// Most keypoints per image from the next frame on (the deadline policy's lever).
   void set_max_features(int n);
@@ -115,6 +120,9 @@ class Estimator {
   bool initialized() const;
   /// The newest frame's state (meaningful once initialized()).
   common::NavState newest_state() const;
+  /// The newest frame's state carried by the IMU to IMU time t_ns (back by
+  /// t_d to its own stamp; optimization::propagate_to).
+  common::NavState state_at(int64_t t_ns) const;
   /// The current estimate of camera `cam`'s extrinsic T_i_c (the
   /// calibration while estimate_extrinsics is false).
   Eigen::Isometry3d T_i_c(int cam) const;

@@ -43,12 +43,14 @@
 // (repropagate_if_far), where the first-order correction stops being good.
 #pragma once
 
+#include <crvios/common/imu/nav_state.hpp>
 #include <crvios/common/imu/propagation.hpp>
 #include <crvios/types.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace crvios::optimization {
@@ -152,5 +154,22 @@ class ImuPreintegration {
 /// cover [t0_ns, t1_ns].
 ImuPreintegration preintegrate(const std::vector<common::ImuMeasurement>& samples, int64_t t0_ns, int64_t t1_ns,
                                const ImuNoise& noise, const ImuBias& linearization_bias);
+
+/// As preintegrate, with a shortfall at either end (the IMU stream starting
+/// late, or not yet reaching t1_ns, as when the camera-IMU time offset puts
+/// a frame after the newest sample) bridged by holding the nearest sample.
+/// nullptr when samples is empty or t1_ns <= t0_ns.
+std::shared_ptr<ImuPreintegration> preintegrate_bridged(std::vector<common::ImuMeasurement> samples, int64_t t0_ns,
+                                                        int64_t t1_ns, const ImuNoise& noise,
+                                                        const ImuBias& linearization_bias);
+
+/// `state` carried by the IMU to t_ns with its biases held, forward, or
+/// backward (the preintegration's prediction inverted:
+///   R_i = R_j dR^T, v_i = v_j - g dt - R_i dv, p_i = p_j - v_i dt - g dt^2 / 2 - R_i dp),
+/// over preintegrate_bridged's interval. `state` itself when t_ns is its
+/// time or there are no samples. For an estimate at a frame's stamp when
+/// the frame's state sits at stamp + t_d.
+common::NavState propagate_to(const common::NavState& state, const std::vector<common::ImuMeasurement>& samples,
+                              int64_t t_ns, const ImuNoise& noise, const Eigen::Vector3d& g_w);
 
 }  // namespace crvios::optimization

@@ -106,6 +106,12 @@ class Marginalizer {
   /// or size mismatch.
   bool add_residual(const ceres::CostFunction& cost, const ceres::LossFunction* loss,
                     const std::vector<double*>& blocks);
+  /// As add_residual for a residual on kept blocks only: a prior the
+  /// problem carried until now (vins's prior on the time offset) whose
+  /// information moves into the new prior. The caller stops adding it to
+  /// the problem, so that it is not counted twice.
+  bool add_kept_residual(const ceres::CostFunction& cost, const ceres::LossFunction* loss,
+                         const std::vector<double*>& blocks);
 
   /// The prior on the kept blocks, or nullptr when nothing is kept or the
   /// Schur complement has rank 0. Throws std::logic_error if a residual
@@ -124,6 +130,7 @@ class Marginalizer {
     std::vector<double*> blocks;
     std::vector<Eigen::MatrixXd> J;  ///< tangent Jacobian per block
     Eigen::VectorXd r;
+    bool kept_only = false;  ///< from add_kept_residual
   };
   BlockInfo& block(double* values, int size);
   bool marginalized(double* values) const { return marginalized_.count(values) != 0; }

@@ -21,6 +21,14 @@
 //   p_ba = R_b_c p_ca + p_b_c,      p_w = R_w_ba p_ba + p_w_ba,
 //   p_bt = R_w_bt^T (p_w - p_w_bt),  p_ct = R_b_c^T (p_bt - p_b_c).
 //   Blocks: [0] pose_a 7, [1] pose_t 7, [2] T_b_c 7, [3] rho 1.
+// InverseDepthTdFactor (VINS-Mono's ProjectionTdFactor, on pixels): the same
+// with the camera-IMU time offset t_d (t_imu = t_cam + t_d) as a fifth
+// block. Each slot's time was set at stamp + t_d as it was then (td_a, td_t);
+// at the current t_d the image lies (t_d - td_x) after its slot, so the
+// observations are moved back along their measured velocities:
+//   f_a = (n_a - (t_d - td_a) v_a, 1),   uv = uv_t - (t_d - td_t) w_t
+// with v_a on the normalized plane (1/s) and w_t in pixels (px/s).
+//   Blocks: [0] pose_a 7, [1] pose_t 7, [2] T_b_c 7, [3] rho 1, [4] t_d 1 (s).
 // PointFactor (okvis): a world point p_w observed at uv in frame t:
 //   Blocks: [0] pose_t 7, [1] T_b_c 7, [2] p_w 3.
 //
@@ -59,6 +67,29 @@ class InverseDepthFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1> 
   std::shared_ptr<const core::CameraModel> camera_;
   Eigen::Vector3d f_a_;
   Eigen::Vector2d uv_;
+  double inv_sigma_;
+};
+
+/// One observation's time: its velocity and the t_d its slot was stamped with.
+struct ObservationTiming {
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  ///< normalized 1/s (anchor) or px/s (target)
+  double td_s = 0.0;                                   ///< t_d when the slot's time was set, seconds
+};
+
+class InverseDepthTdFactor final : public ceres::SizedCostFunction<2, 7, 7, 7, 1, 1> {
+ public:
+  /// As InverseDepthFactor, with each side's timing (anchor: normalized
+  /// velocity; target: pixel velocity).
+  InverseDepthTdFactor(std::shared_ptr<const core::CameraModel> camera, const Eigen::Vector2d& anchor_normalized,
+                       const ObservationTiming& anchor, const Eigen::Vector2d& target_uv,
+                       const ObservationTiming& target, double sigma_px);
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  std::shared_ptr<const core::CameraModel> camera_;
+  Eigen::Vector2d n_a_, uv_;
+  ObservationTiming anchor_, target_;
   double inv_sigma_;
 };
 

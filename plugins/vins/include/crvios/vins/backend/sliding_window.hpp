@@ -28,6 +28,17 @@
 // The camera-IMU extrinsic starts at the calibration and is refined online
 // (a free block once a prior exists; estimate_extrinsic).
 //
+// Time offset t_d (t_imu = t_cam + t_d, VINS-Mono's td): a frame stamped t
+// gets a slot at IMU time t + t_d (t_d as it is then), and the IMU intervals
+// run between slot times. Held (estimate_time_offset false): t_d is the
+// calibration's. Online: t_d is one more block; each observation keeps the
+// t_d its slot was stamped with and its image-plane velocity, and the
+// reprojection factor moves it by (t_d - that t_d) x velocity
+// (InverseDepthTdFactor), so slots never move in time. t_d has a prior
+// around the calibration's value (time_offset_std_s) until the first
+// marginalization moves it into the window's prior, where t_d stays a kept
+// block. A reset starts again from the calibration's value.
+//
 // Initialization: until it succeeds, frames fill the window with the
 // same keyframe rule (nothing is marginalized into a prior) and the
 // initializer (initialization/initializer.hpp) runs on the full window.
@@ -49,6 +60,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -86,6 +98,12 @@ struct WindowOptions {
   /// ESTIMATE_EXTRINSIC: a calibration as users have it is off by about
   /// 0.1-0.2 deg and a few mm, which a monocular window turns into drift.
   bool estimate_extrinsic = true;
+  /// t_d of the calibration (seconds; t_imu = t_cam + t_d).
+  double time_offset_s = 0.0;
+  /// Estimate t_d online (VINS-Mono's ESTIMATE_TD) with a prior of
+  /// time_offset_std_s around time_offset_s.
+  bool estimate_time_offset = false;
+  double time_offset_std_s = 0.02;
   InitOptions init;
 };
 
@@ -116,8 +134,9 @@ class SlidingWindow {
 
   /// IMU samples, strictly increasing in time (older ones are ignored).
   void add_imu(const common::ImuMeasurement& sample);
-  /// One frame at t_ns (after the IMU up to t_ns was added; a shortfall is
-  /// bridged by holding the last sample).
+  /// One frame stamped t_ns (camera clock; after the IMU up to t_ns was
+  /// added). Its slot is at t_ns + t_d; IMU missing up to there (t_d > 0) is
+  /// bridged by holding the last sample.
   WindowReport process_frame(int64_t t_ns, const FrameFeatures& features);
 
   /// Warm start (crvios.warm_start/1), before any frame: the visual-inertial
@@ -138,14 +157,25 @@ class SlidingWindow {
   bool initialized() const;
   /// The newest slot's state; meaningful only when initialized().
   common::NavState newest_state() const;
-  /// The newest slot's state propagated with the buffered IMU to t_ns (at
-  /// or after the newest slot; biases held), for a frame the window does not
-  /// solve (the plugin's vins.solve_every_n_frames). The newest state itself when t_ns is not after it
-  /// or no IMU is buffered; meaningful only when initialized().
+  /// The newest slot's state propagated with the buffered IMU to IMU time
+  /// t_ns (biases held): forward for a frame the window does not solve
+  /// (backend.solve_interval), backward when t_ns is before the newest slot
+  /// (a frame's own stamp when t_d > 0). The newest state itself when t_ns is
+  /// the newest slot's time or no IMU is buffered; meaningful only when
+  /// initialized().
   common::NavState predict_state(int64_t t_ns) const;
   /// Predicted rotation R_c(t0)_c(t1) of cam0 from the gyro and the current
   /// bias estimate, for the front-end's KLT seeds.
   Eigen::Matrix3d predict_camera_rotation(int64_t t0_ns, int64_t t1_ns) const;
+
+  /// Replaces the image-plane velocities (normalized 1/s, pixels/s, by track
+  /// id) of the newest slot's observations: the plugin's central
+  /// differences once the frame after it is tracked.
+  void set_newest_velocities(const std::map<uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>>& velocities);
+  /// t_d now (seconds): the calibration's when held.
+  double time_offset_s() const;
+  /// cam0 in the IMU frame now: the calibration's when held.
+  Eigen::Isometry3d T_i_c() const;
 
   void set_max_iterations(int n);
   int resets() const;

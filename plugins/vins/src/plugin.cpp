@@ -9,9 +9,13 @@
 #include <crvios/params.h>
 #include <crvios/vins/backend/sliding_window.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <memory>
+#include <optional>
 #include <utility>
 
 namespace {
@@ -173,7 +177,18 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
 
   int32_t on_imu(const crvios_imu_sample& s) override {
     window_->add_imu(crvios::common::plugin::imu_from_abi(s));
+    newest_imu_ns_ = std::max(newest_imu_ns_, s.t_ns);
     return CRVIOS_OK;
+  }
+
+  /// One frame into the window, with the log lines of what it did.
+  crvios::vins::WindowReport run_window(int64_t stamp_ns, const crvios::vins::FrameFeatures& features) {
+    const crvios::vins::WindowReport report = window_->process_frame(stamp_ns, features);
+    if (report.reset) {
+      std::fprintf(stderr, "vins: t=%lld: reset (%s)\n", static_cast<long long>(stamp_ns), report.reset_reason.c_str());
+    }
+    if (report.init_succeeded) std::fprintf(stderr, "vins: t=%lld: initialized\n", static_cast<long long>(stamp_ns));
+    return report;
   }
 
   int32_t process(const FrameImages& images, crvios_frame_stats& stats) override {
@@ -197,29 +212,57 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
       }
       features_.emplace(o.id, point);
     }
-    if (estimate_time_offset_ && previous_given_ && older_frame_ns_ >= 0) {
-      // The window's newest frame (the previous one) now has a frame on
-      // either side: central differences, centred on it and with half the
-      // noise of the one-sided ones (noise in the velocity biases t_d
-      // towards zero, as any noisy regressor does).
+    // The previous frame (in the window, or waiting for the IMU) now has a
+    // frame on either side: central differences, centred on it and with
+    // half the noise of the one-sided ones (noise in the velocity biases
+    // t_d towards zero, as any noisy regressor does).
+    std::map<uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>> central;
+    if (estimate_time_offset_ && (previous_given_ || pending_) && older_frame_ns_ >= 0) {
       const double span_s = 1e-9 * static_cast<double>(images.t_ns - older_frame_ns_);
-      std::map<uint64_t, std::pair<Eigen::Vector2d, Eigen::Vector2d>> central;
       for (const auto& [id, now] : features_) {
         const auto older = older_features_.find(id);
         if (older == older_features_.end() || previous_features_.count(id) == 0) continue;
         central.emplace(id, std::make_pair((now.n - older->second.n) / span_s, (now.uv - older->second.uv) / span_s));
       }
-      window_->set_newest_velocities(central);
+      if (previous_given_) window_->set_newest_velocities(central);
     }
     older_frame_ns_ = prev_frame_ns_;
     const int64_t fe1 = crvios::core::thread_cpu_ns();
     prev_frame_ns_ = images.t_ns;
     last_t_ns_ = images.t_ns;
+    bool ran = false;
+    crvios::vins::WindowReport report;
+    if (pending_) {
+      for (const auto& [id, v] : central) {
+        const auto it = pending_->features.find(id);
+        if (it == pending_->features.end()) continue;
+        it->second.n_velocity = v.first;
+        it->second.uv_velocity = v.second;
+      }
+      report = run_window(pending_->stamp_ns, pending_->features);
+      ran = true;
+      pending_.reset();
+    }
     // Frames since the last solve; the first frame is solved.
     const bool solve = frames_since_solve_ < 0 || frames_since_solve_ + 1 >= solve_every_;
-    previous_given_ = solve;
     frames_since_solve_ = solve ? 0 : frames_since_solve_ + 1;
-    if (!solve) {
+    previous_given_ = false;
+    if (solve) {
+      // With t_d > 0 the frame's slot (stamp + t_d) lies past the IMU the
+      // host has given: as VINS-Mono, the frame waits for the IMU to reach
+      // it (the next frame's), instead of extrapolating the last sample,
+      // which biased t_d by +2 ms at 20 ms. Its estimate meanwhile is the
+      // IMU-propagated one, as on a frame between solves.
+      const int64_t td_ns = static_cast<int64_t>(std::llround(window_->time_offset_s() * 1e9));
+      if (td_ns > 0 && newest_imu_ns_ < images.t_ns + td_ns) {
+        pending_ = PendingFrame{images.t_ns, features_};
+      } else {
+        report = run_window(images.t_ns, features_);
+        ran = true;
+        previous_given_ = true;
+      }
+    }
+    if (!ran) {
       // Not solved: the estimate is the window's newest state propagated to
       // this frame (estimate()); the stats say no solve ran.
       lost_this_frame_ = false;
@@ -231,16 +274,8 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
       stats.backend_ns = 0;
       return CRVIOS_OK;
     }
-    const crvios::vins::WindowReport report = window_->process_frame(images.t_ns, features_);
     const int64_t be1 = crvios::core::thread_cpu_ns();
     lost_this_frame_ = report.reset;
-    if (report.reset) {
-      std::fprintf(stderr, "vins: t=%lld: reset (%s)\n", static_cast<long long>(images.t_ns),
-                   report.reset_reason.c_str());
-    }
-    if (report.init_succeeded) {
-      std::fprintf(stderr, "vins: t=%lld: initialized\n", static_cast<long long>(images.t_ns));
-    }
 
     crvios::common::plugin::add_tracker_stats(tracker_->stats(), false, stats);
     stage_index_.add(tracker_->stats(), report, stages());
@@ -299,6 +334,13 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
   std::unique_ptr<SlidingWindow> window_;
   crvios::vins::FrameFeatures features_, previous_features_, older_features_;
   int64_t older_frame_ns_ = -1;
+  int64_t newest_imu_ns_ = std::numeric_limits<int64_t>::min();
+  /// A frame waiting for the IMU to reach stamp + t_d.
+  struct PendingFrame {
+    int64_t stamp_ns;
+    crvios::vins::FrameFeatures features;
+  };
+  std::optional<PendingFrame> pending_;
   bool previous_given_ = false;  ///< the previous frame went to the window
   bool estimate_time_offset_ = false;
   int64_t prev_frame_ns_ = -1, last_t_ns_ = -1;

@@ -232,3 +232,37 @@ TEST_CASE("preintegrate() interpolates the interval ends and validates its input
   const Eigen::Matrix<double, 15, 15> product = S.transpose() * S * pre.covariance();
   CHECK((product - Eigen::Matrix<double, 15, 15>::Identity()).cwiseAbs().maxCoeff() < 1e-6);
 }
+
+TEST_CASE("propagate_to: backward undoes forward; a shortfall is bridged by holding the nearest sample") {
+  const ImuNoise noise{1.7e-4, 2.0e-3, 1.9e-5, 3.0e-3};
+  const Eigen::Vector3d g_w(0.0, 0.0, -9.81);
+  std::vector<common::ImuMeasurement> samples;
+  for (int k = 0; k <= 40; ++k) {
+    const double t = 0.005 * k;
+    samples.push_back({static_cast<int64_t>(k) * 5'000'000,
+                       Eigen::Vector3d(0.3 * std::sin(3.0 * t), 0.2, -0.1 * t),
+                       Eigen::Vector3d(0.5 + std::cos(2.0 * t), -0.2, 9.7)});
+  }
+  common::NavState start;
+  start.t_ns = 30'000'000;
+  start.q_w_i = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()));
+  start.p_w_i = Eigen::Vector3d(1.0, -2.0, 0.5);
+  start.v_w_i = Eigen::Vector3d(0.4, 0.1, -0.2);
+  start.b_g = Eigen::Vector3d(0.01, -0.02, 0.005);
+  start.b_a = Eigen::Vector3d(0.05, 0.0, -0.03);
+  const common::NavState ahead = propagate_to(start, samples, 137'000'000, noise, g_w);
+  CHECK(ahead.t_ns == 137'000'000);
+  CHECK((ahead.p_w_i - start.p_w_i).norm() > 0.01);
+  const common::NavState back = propagate_to(ahead, samples, start.t_ns, noise, g_w);
+  CHECK(back.t_ns == start.t_ns);
+  CHECK((back.p_w_i - start.p_w_i).norm() < 1e-9);
+  CHECK((back.v_w_i - start.v_w_i).norm() < 1e-9);
+  CHECK(back.q_w_i.angularDistance(start.q_w_i) < 1e-9);
+  // The same time: the state itself.
+  CHECK((propagate_to(start, samples, start.t_ns, noise, g_w).p_w_i - start.p_w_i).norm() == 0.0);
+  // Past the newest sample (0.2 s): the last sample is held.
+  const auto bridged = preintegrate_bridged(samples, 190'000'000, 220'000'000, noise, {});
+  REQUIRE(bridged);
+  CHECK(bridged->dt() == doctest::Approx(0.03));
+  CHECK(preintegrate_bridged({}, 0, 1, noise, {}) == nullptr);
+}

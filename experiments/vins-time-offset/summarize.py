@@ -5,7 +5,8 @@ of the truth, and the estimator's mean CPU per frame; then medians over seeds.
 
   summarize.py RUNS_DIR
 
-Run folders are `crvios run --out` folders named EST-MODE-OFFSET-sSEED,
+Run folders are `crvios run --out` folders named EST-MODE-OFFSET-sSEED
+(with the run's output beside them as EST-MODE-OFFSET-sSEED.log),
 e.g. vins-online-p20-s1: OFFSET is the render's --time-offset-ms (p20 =
 +20, m20 = -20, 0), so the true t_d is -OFFSET ms (t_imu = t_cam + t_d).
 """
@@ -59,33 +60,38 @@ def main():
     runs = {}
     for name in sorted(os.listdir(root)):
         m = NAME.match(name)
-        if not m or not os.path.exists(os.path.join(root, name, "summary.json")):
+        log = os.path.join(root, name + ".log")
+        # Finished runs only: crvios prints its cpu line last.
+        if not m or not os.path.exists(log) or "cpu:" not in open(log).read():
             continue
         key = (m["est"], m["mode"], m["off"], int(m["seed"]))
         runs[key] = run_row(os.path.join(root, name), -OFFSET_MS[m["off"]])
-    print("| estimator | t_d mode | render offset (ms) | seed | ATE posyaw (m) | / 0 ms | final t_d (ms) | within 1 ms from (s) | CPU/frame (ms) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| estimator | t_d mode | render offset (ms) | seed | ATE posyaw (m) | / same mode at 0 ms | / held at 0 ms | final t_d (ms) | within 1 ms from (s) | CPU/frame (ms) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     groups = {}
     for (est, mode, off, seed), r in sorted(runs.items()):
         zero = runs.get((est, mode, "0", seed))
+        held = runs.get((est, "held", "0", seed))
         ratio = r["ate"] / zero["ate"] if zero and zero["ate"] and r["ate"] is not None else None
+        ratio_held = r["ate"] / held["ate"] if held and held["ate"] and r["ate"] is not None else None
         conv = "never" if r["td"] is not None and r["conv"] is None else fmt(r["conv"], ".1f")
-        print(f"| {est} | {mode} | {OFFSET_MS[off]:+.0f} | {seed} | {fmt(r['ate'], '.4f')} | {fmt(ratio, '.2f')} | "
+        print(f"| {est} | {mode} | {OFFSET_MS[off]:+.0f} | {seed} | {fmt(r['ate'], '.4f')} | {fmt(ratio, '.2f')} | {fmt(ratio_held, '.2f')} | "
               f"{fmt(r['td'], '.2f')} | {conv} | {r['cpu_ms']:.2f} |")
-        groups.setdefault((est, mode, off), []).append((r, ratio))
+        groups.setdefault((est, mode, off), []).append((r, ratio, ratio_held))
     print()
-    print("| estimator | t_d mode | render offset (ms) | seeds | ATE median (m) | / 0 ms median | final t_d median (ms) | within 1 ms from, median (s) | CPU/frame median (ms) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| estimator | t_d mode | render offset (ms) | seeds | ATE median (m) | / same mode at 0 ms, median | / held at 0 ms, median | final t_d median (ms) | within 1 ms from, median (s) | CPU/frame median (ms) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     med = lambda xs: statistics.median(xs) if xs else None
     for (est, mode, off), rs in sorted(groups.items()):
-        ates = [r["ate"] for r, _ in rs if r["ate"] is not None]
-        ratios = [q for _, q in rs if q is not None]
-        tds = [r["td"] for r, _ in rs if r["td"] is not None]
-        convs = [r["conv"] for r, _ in rs if r["conv"] is not None]
-        never = sum(1 for r, _ in rs if r["td"] is not None and r["conv"] is None)
+        ates = [r["ate"] for r, _, _ in rs if r["ate"] is not None]
+        ratios = [q for _, q, _ in rs if q is not None]
+        ratios_held = [q for _, _, q in rs if q is not None]
+        tds = [r["td"] for r, _, _ in rs if r["td"] is not None]
+        convs = [r["conv"] for r, _, _ in rs if r["conv"] is not None]
+        never = sum(1 for r, _, _ in rs if r["td"] is not None and r["conv"] is None)
         conv = fmt(med(convs), ".1f") + (f" ({never} never)" if never else "")
         print(f"| {est} | {mode} | {OFFSET_MS[off]:+.0f} | {len(rs)} | {fmt(med(ates), '.4f')} | {fmt(med(ratios), '.2f')} | "
-              f"{fmt(med(tds), '.2f')} | {conv} | {med([r['cpu_ms'] for r, _ in rs]):.2f} |")
+              f"{fmt(med(ratios_held), '.2f')} | {fmt(med(tds), '.2f')} | {conv} | {med([r['cpu_ms'] for r, _, _ in rs]):.2f} |")
 
 
 if __name__ == "__main__":

@@ -107,11 +107,22 @@ void Deadline::learn(const crvios_frame_context& frame) {
   Setting& s = ladder_[visited];
   s.mean_ns = s.mean_ns < 0 ? cpu : s.mean_ns + kMeanRate * (cpu - s.mean_ns);
   s.high_ns = s.high_ns < 0 ? cpu : std::max(cpu, s.mean_ns + (s.high_ns - s.mean_ns) * kHighDecay);
+  const bool pose_known = crvios_frame_context_has_pose_cpu(&frame) && frame.last_frame_pose_cpu_ns > 0;
+  if (pose_known) {
+    // As the frame's: equal to them when the pose waits for the whole frame.
+    const double pose = std::min(cpu, static_cast<double>(frame.last_frame_pose_cpu_ns));
+    s.pose_mean_ns = s.pose_mean_ns < 0 ? pose : s.pose_mean_ns + kMeanRate * (pose - s.pose_mean_ns);
+    s.pose_high_ns =
+        s.pose_high_ns < 0 ? pose : std::max(pose, s.pose_mean_ns + (s.pose_high_ns - s.pose_mean_ns) * kHighDecay);
+  }
   // A spike is forgotten on every rung, visited or not: else one dear frame
   // at a rung the policy then leaves would keep it from ever coming back.
-  for (size_t r = 0; r < ladder_.size(); ++r)
-    if (r != visited && ladder_[r].high_ns >= 0)
-      ladder_[r].high_ns = ladder_[r].mean_ns + (ladder_[r].high_ns - ladder_[r].mean_ns) * kHighDecay;
+  for (size_t r = 0; r < ladder_.size(); ++r) {
+    Setting& other = ladder_[r];
+    if (r != visited && other.high_ns >= 0) other.high_ns = other.mean_ns + (other.high_ns - other.mean_ns) * kHighDecay;
+    if (r != visited && other.pose_high_ns >= 0)
+      other.pose_high_ns = other.pose_mean_ns + (other.pose_high_ns - other.pose_mean_ns) * kHighDecay;
+  }
   awaiting_cost_.reset();
   late_handled_ = false;
   if (frame.last_frame_busy_ns <= 0) return;
@@ -120,10 +131,15 @@ void Deadline::learn(const crvios_frame_context& frame) {
   share_ = std::clamp(lambda_quiet_ / lambda_, 0.01, 1.0);
 }
 
-double Deadline::cost(size_t rung, bool high) const {
-  const auto learned = [&](size_t r) { return high ? ladder_[r].high_ns : ladder_[r].mean_ns; };
+double Deadline::cost(size_t rung, Cost which) const {
+  const auto learned = [&](size_t r) {
+    const Setting& s = ladder_[r];
+    return which == Cost::Mean ? s.mean_ns : which == Cost::High ? s.high_ns : s.pose_high_ns;
+  };
   // The solve interval divides the mean cost, not the cost of a solved frame.
-  const auto prior = [&](size_t r) { return high ? ladder_[r].prior_high_weight : ladder_[r].prior_weight; };
+  const auto prior = [&](size_t r) {
+    return which == Cost::Mean ? ladder_[r].prior_weight : ladder_[r].prior_high_weight;
+  };
   if (learned(rung) >= 0) return learned(rung);
   // The nearest visited rung, scaled by the priors (the cheaper side first on a tie).
   for (size_t d = 1; d < ladder_.size(); ++d) {
@@ -132,7 +148,8 @@ double Deadline::cost(size_t rung, bool high) const {
       return learned(static_cast<size_t>(r)) * prior(rung) / prior(static_cast<size_t>(r));
     }
   }
-  return -1;
+  // No pose time known anywhere (a host without it): the whole frame's.
+  return which == Cost::Pose ? cost(rung, Cost::High) : -1;
 }
 
 double Deadline::others_percent() const { return std::max(100.0 * (1.0 - share_), others_resource_); }
@@ -148,12 +165,12 @@ int Deadline::max_stride() const {
   return std::max(1, static_cast<int>(std::floor(param(max_gap_s_) * frame_rate_hz_ + 1e-9)));
 }
 
-double Deadline::busy_ns(size_t rung, bool high, double inflation) const {
-  return cost(rung, high) * inflation * (lambda_ > 0 ? lambda_ : 1.0);
+double Deadline::busy_ns(size_t rung, Cost which, double inflation) const {
+  return cost(rung, which) * inflation * (lambda_ > 0 ? lambda_ : 1.0);
 }
 
 int Deadline::stride_for(size_t rung, double inflation, double period_ns) const {
-  const double needed = std::ceil(busy_ns(rung, false, inflation) / budget_ns(period_ns) - 1e-9);
+  const double needed = std::ceil(busy_ns(rung, Cost::Mean, inflation) / budget_ns(period_ns) - 1e-9);
   return std::clamp(static_cast<int>(std::min(needed, 1e6)), 1, max_stride());
 }
 
@@ -161,12 +178,13 @@ size_t Deadline::choose_rung(double period_ns, double deadline_ns, double inflat
   const double latency_target = param(latency_fraction_) * deadline_ns;
   const double two_periods = std::min(2, max_stride()) * budget_ns(period_ns);
   for (size_t r = 0; r < ladder_.size(); ++r)
-    if (busy_ns(r, true, inflation) <= latency_target && busy_ns(r, false, inflation) <= two_periods) return r;
+    if (busy_ns(r, Cost::Pose, inflation) <= latency_target && busy_ns(r, Cost::Mean, inflation) <= two_periods)
+      return r;
   return ladder_.size() - 1;
 }
 
 void Deadline::replan(int64_t t_ns, double period_ns, double deadline_ns) {
-  if (ladder_.empty() || cost(0, false) < 0) return;
+  if (ladder_.empty() || cost(0, Cost::Mean) < 0) return;
   const int64_t hold_ns = std::llround(param(hold_s_) * 1e9);
   const double margin = param(climb_margin_);
   // Down at once; up once a better value has fitted with margin for hold_s.
@@ -225,8 +243,8 @@ int32_t Deadline::on_decide(const crvios_frame_context& frame, crvios_decision& 
   sdk::add_diagnostic(out, "rung", static_cast<double>(current_.rung));
   sdk::add_diagnostic(out, "stride", current_.stride);
   sdk::add_diagnostic(out, "waiting", frame.frames_waiting);
-  if (!ladder_.empty() && cost(current_.rung, false) >= 0)
-    sdk::add_diagnostic(out, "busy_pred_ms", busy_ns(current_.rung, false, 1.0) * 1e-6);
+  if (!ladder_.empty() && cost(current_.rung, Cost::Mean) >= 0)
+    sdk::add_diagnostic(out, "busy_pred_ms", busy_ns(current_.rung, Cost::Mean, 1.0) * 1e-6);
 
   if (frame.estimator_status == CRVIOS_TRACKING_INITIALIZING) {
     sdk::set_reason(out, "estimator initializing: no drop");

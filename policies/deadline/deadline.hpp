@@ -23,8 +23,10 @@
 // online levers, from its values at the first frame down) has a
 // cost per processed frame learned online (mean and a decaying maximum of
 // CPU ns at each setting; an unvisited setting is scaled from the nearest
-// visited one). The plan is the best setting whose decaying-maximum cost,
-// times lambda, meets the latency target (latency_fraction x deadline) at
+// visited one). The plan is the best setting whose decaying-maximum cost up
+// to the pose (the whole frame, or the front-end of an estimator whose pose
+// goes out before its back-end work), times lambda, meets the latency
+// target (latency_fraction x deadline) at
 // a stride of at most 2, the stride being the fewest periods between
 // processed frames at which the mean cost fits the busy budget: at most
 // `utilization` of the time, and at most (chi_T - margin - o) / (100 - o)
@@ -63,6 +65,10 @@ class Deadline : public sdk::Policy {
     double prior_high_weight = 1;  ///< the same for the cost of the dearest frame (a solved one)
     double mean_ns = -1;        ///< learned mean CPU per processed frame, -1 unvisited
     double high_ns = -1;        ///< learned decaying maximum
+    /// The same mean and maximum of the CPU before the pose could go out (the
+    /// front-end of an estimator that gives its pose before its back-end
+    /// work, crvios.pose_first/1); -1 unvisited, or a host without it.
+    double pose_mean_ns = -1, pose_high_ns = -1;
   };
   struct Plan {
     size_t rung = 0;
@@ -77,10 +83,13 @@ class Deadline : public sdk::Policy {
  private:
   void build_ladder(const crvios_frame_context& frame);
   void learn(const crvios_frame_context& frame);
-  /// Predicted CPU ns per processed frame at `rung`: mean or high; -1 unknown.
-  double cost(size_t rung, bool high) const;
+  /// What cost() predicts: the mean or the high CPU of a processed frame,
+  /// or the high CPU up to its pose.
+  enum class Cost { Mean, High, Pose };
+  /// Predicted CPU ns per processed frame at `rung`; -1 unknown.
+  double cost(size_t rung, Cost which) const;
   /// The same as time on the player's clock under the current load, times `inflation`.
-  double busy_ns(size_t rung, bool high, double inflation) const;
+  double busy_ns(size_t rung, Cost which, double inflation) const;
   /// The others' share of the core, percent: from the load factor or the latest resource sample.
   double others_percent() const;
   /// Busy time per period that keeps chi under chi_T and the estimator under `utilization`.

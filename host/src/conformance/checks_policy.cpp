@@ -90,7 +90,8 @@ Verdict check_policy_context_sizes(const PluginRef& ref, const Options& options)
   auto lib = load_library(ref.path);
   Findings f;
   std::string summary;
-  for (const uint32_t size : {CRVIOS_FRAME_CONTEXT_SIZE_V1, static_cast<uint32_t>(sizeof(crvios_frame_context))}) {
+  for (const uint32_t size : {CRVIOS_FRAME_CONTEXT_SIZE_V1, CRVIOS_FRAME_CONTEXT_SIZE_V2,
+                              static_cast<uint32_t>(sizeof(crvios_frame_context))}) {
     auto p = make_policy(*lib, ref.id);
     Findings one;
     const DriveResult r = drive_policy(p, canonical_estimator(), options, one, true, {}, true, size);
@@ -99,13 +100,15 @@ Verdict check_policy_context_sizes(const PluginRef& ref, const Options& options)
       if (line.find(" status=" + std::to_string(CRVIOS_OK) + " ") == std::string::npos &&
           line.find(" status=" + std::to_string(CRVIOS_ERR_BUFFER_TOO_SMALL) + " ") == std::string::npos)
         ++failed;
-    const std::string which = size == CRVIOS_FRAME_CONTEXT_SIZE_V1 ? "an older host's context (" : "the full context (";
+    const std::string which = size == CRVIOS_FRAME_CONTEXT_SIZE_V1   ? "the first host's context ("
+                              : size == CRVIOS_FRAME_CONTEXT_SIZE_V2 ? "a host without the pose CPU time ("
+                                                                     : "the full context (";
     if (one.failed()) f.fail(which + std::to_string(size) + " bytes): " + one.verdict("").message);
     if (failed > 0) f.fail(which + std::to_string(size) + " bytes): " + std::to_string(failed) + " calls did not answer OK");
     summary += (summary.empty() ? "" : "; ") + which + std::to_string(size) + " bytes): " + std::to_string(r.frames) +
                " frames, " + std::to_string(r.dropped) + " drops";
   }
-  return f.verdict("decides on frame contexts of both sizes: " + summary);
+  return f.verdict("decides on frame contexts of all three sizes: " + summary);
 }
 
 Verdict check_policy_requested_params(const PluginRef& ref, const Options& options) {

@@ -86,6 +86,7 @@ Verdict check_estimator_replay(const PluginRef& ref, const Options& options);
 Verdict check_estimator_produces_state(const PluginRef& ref, const Options& options);
 /// crvios.warm_start/1: bad states refused, the first pose at the given one.
 Verdict check_estimator_warm_start(const PluginRef& ref, const Options& options);
+Verdict check_estimator_pose_first(const PluginRef& ref, const Options& options);
 /// kind: imu_out_of_order, frame_out_of_order, wrong_image_size,
 /// unknown_pixel_format, nan_imu, null_pointers.
 Verdict check_estimator_bad_input(const PluginRef& ref, const Options& options, const std::string& kind);

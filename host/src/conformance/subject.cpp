@@ -262,6 +262,8 @@ DriveResult drive_policy(plugin_host::PolicyInstance& p, FakeEstimator est, cons
     frame.frame_period_ns = 50000000;
     frame.last_frame_busy_ns = last_busy;
     frame.last_pose_latency_ns = last_busy;
+    // As a host giving poses before the back-end work: part of the frame.
+    frame.last_frame_pose_cpu_ns = last_cpu > 0 ? last_cpu * 3 / 5 : last_cpu;
     const size_t applied_before = chain.stats().param_changes_applied;
     const plugin_host::ChainDecision d = chain.decide(frame);
     const plugin_host::PolicyAnswer& answer = d.answers[0];

@@ -87,6 +87,7 @@ const std::vector<PluginCheck>& plugin_checks() {
       {"estimator.replay", true, CRVIOS_KIND_ESTIMATOR, &check_estimator_replay},
       {"estimator.produces_state", false, CRVIOS_KIND_ESTIMATOR, &check_estimator_produces_state},
       {"estimator.warm_start", true, CRVIOS_KIND_ESTIMATOR, &check_estimator_warm_start},
+      {"estimator.pose_first", true, CRVIOS_KIND_ESTIMATOR, &check_estimator_pose_first},
       {"policy.lifecycle", true, CRVIOS_KIND_POLICY, &check_policy_lifecycle},
       {"policy.determinism", true, CRVIOS_KIND_POLICY, &check_policy_determinism},
       {"policy.requested_params", true, CRVIOS_KIND_POLICY, &check_policy_requested_params},

@@ -120,6 +120,7 @@ ChainDecision PolicyChain::decide(const ChainFrame& frame) {
     context.frame_period_ns = frame.frame_period_ns;
     context.last_frame_busy_ns = frame.last_frame_busy_ns;
   }
+  if (frame.context_size >= CRVIOS_FRAME_CONTEXT_SIZE_V3) context.last_frame_pose_cpu_ns = frame.last_frame_pose_cpu_ns;
 
   // Every policy decides before anything is applied, on the same context.
   bool requested = false;

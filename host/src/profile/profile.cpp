@@ -34,7 +34,8 @@ const std::vector<std::string> kTopKeys = {"$schema", "name",          "descript
 const std::vector<std::string> kPluginKeys = {"plugin", "params", "config"};
 const std::vector<std::string> kEstimatorKeys = {"plugin",    "params",              "config",
                                                  "isolation", "isolation_timeout_s", "warm_restart"};
-const std::vector<std::string> kPlayerKeys = {"mode", "rate", "queue_size", "clock"};
+const std::vector<std::string> kPlayerKeys = {"mode", "rate", "queue_size", "clock", "pose_first", "pose_deadline_ms",
+                                            "queue_full"};
 const std::vector<std::string> kDatasetKeys = {"cameras", "topics"};
 const std::vector<std::string> kTopicKeys = {"cam0", "cam1", "imu", "groundtruth"};
 const std::vector<std::string> kDivergenceKeys = {"enabled",          "action",               "max_speed_mps",
@@ -105,6 +106,11 @@ void parse_player(Checker& check, const json& j, PlayerSettings& out) {
   if (auto q = check.integer(j, path, "queue_size", 1, 10000)) out.queue_size = static_cast<size_t>(*q);
   if (auto clock = check.choice(j, path, "clock", {"auto", "wall", "virtual"}))
     out.clock = *clock == "wall" ? PlayerClock::Wall : *clock == "virtual" ? PlayerClock::Virtual : PlayerClock::Auto;
+  if (auto first = check.choice(j, path, "pose_first", {"off", "late", "always"}))
+    out.pose_first = *first == "late" ? PoseFirst::Late : *first == "always" ? PoseFirst::Always : PoseFirst::Off;
+  if (auto d = check.number(j, path, "pose_deadline_ms", 0.0, 60000.0)) out.pose_deadline_ms = *d;
+  if (auto full = check.choice(j, path, "queue_full", {"lose_newest", "ask_oldest"}))
+    out.queue_full = *full == "ask_oldest" ? QueueFull::AskOldest : QueueFull::LoseNewest;
 }
 
 void parse_divergence(Checker& check, const json& j, DivergenceSettings& out) {
@@ -229,7 +235,12 @@ json Profile::resolved() const {
                    {"queue_size", player.queue_size},
                    {"clock", player.clock == PlayerClock::Wall      ? "wall"
                              : player.clock == PlayerClock::Virtual ? "virtual"
-                                                                    : "auto"}};
+                                                                    : "auto"},
+                   {"pose_first", player.pose_first == PoseFirst::Late     ? "late"
+                                  : player.pose_first == PoseFirst::Always ? "always"
+                                                                           : "off"},
+                   {"pose_deadline_ms", player.pose_deadline_ms},
+                   {"queue_full", player.queue_full == QueueFull::AskOldest ? "ask_oldest" : "lose_newest"}};
   out["divergence"] = {{"enabled", divergence.enabled},
                        {"action", divergence.action == DivergenceAction::Reset ? "reset" : "stop"},
                        {"max_speed_mps", divergence.max_speed_mps},

@@ -176,6 +176,7 @@ class PlayerLoop {
     }
     link_ = worker_link_of(p_.estimator_);
     p_.chain_.start(cpu, p_.config_.frame_rate_hz);
+    p_.pose_first_ext_ = split_before_start(p_.estimator_);
     const int32_t rc = p_.estimator_.start();
     if (rc < 0)
       throw PluginError("estimator " + p_.estimator_.plugin_id() + " refused to start " + estimator_failure(rc));
@@ -263,6 +264,8 @@ class PlayerLoop {
     virtual_now_ns_ = std::max(virtual_now_ns_, start);
     virtual_busy_ns_ = 0;
     frame(item.event);
+    if (last_outcome_ == FrameOutcome::Dropped && p_.config_.queue_full == profile::QueueFull::AskOldest)
+      virtual_starts_.pop_back();  // it left the queue when a newer frame needed the place
     virtual_free_ns_ = start + virtual_busy_ns_;
     stats_.virtual_seconds = static_cast<double>(virtual_free_ns_ - virtual_origin_ns_) * 1e-9;
   }
@@ -382,6 +385,7 @@ class PlayerLoop {
       chain_frame.last_pose_latency_ns = last_pose_latency_ns_;
       chain_frame.last_frame_busy_ns = last_frame_busy_ns_;
     }
+    chain_frame.last_frame_pose_cpu_ns = last_pose_cpu_ns_;
     chain_frame.context_size = p_.config_.frame_context_size;
     record.queue_depth = arrival_.depth;
     const ChainDecision decision = p_.chain_.decide(chain_frame);
@@ -414,6 +418,7 @@ class PlayerLoop {
       if (arrival_.realtime) timed(event.t_ns, record);
     }
     record.status = status_;
+    last_outcome_ = record.outcome;
     p_.chain_.finish(decision, fate);
     if (recovering_ && !(link_ != nullptr && link_->failure())) recovered(record);
     if (divergence_) diverged(record);
@@ -424,16 +429,13 @@ class PlayerLoop {
   /// estimator busy and, when it gave a pose, that pose's latency, both on
   /// the player's clock.
   void timed(int64_t t_ns, FrameRecord& record) {
-    const auto now = std::chrono::steady_clock::now();
     // The wall time of add_frame alone, as the CPU time beside it is: a
     // policy reads the share of the core left from their ratio, which the
     // image decode before it would distort.
     last_frame_busy_ns_ = virtual_realtime() ? virtual_busy_ns_ : frame_wall_ns_;
     if (!pose_output_) return;
-    const int64_t latency = virtual_realtime()
-                                ? arrival_.start_ns + virtual_busy_ns_ - arrival_.arrival_ns
-                                : std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count() -
-                                      arrival_.arrival_ns;
+    const int64_t latency = virtual_realtime() ? arrival_.start_ns + pose_busy_ns_ - arrival_.arrival_ns
+                                               : pose_wall_ns_ - arrival_.arrival_ns;
     record.pose_latency_ns = latency;
     last_pose_latency_ns_ = latency;
     stats_.pose_latencies_ns.push_back(latency);
@@ -526,6 +528,7 @@ class PlayerLoop {
         message("reset: the fresh estimator refused " + std::string(params[i].id) + "=" + std::to_string(value) +
                 " (" + status_name(rc) + "): " + fresh.last_error());
     }
+    const crvios_pose_first_ext* split = split_before_start(fresh);
     const int32_t rc = fresh.start();
     if (rc < 0)
       throw PluginError("reset: the fresh estimator " + fresh.plugin_id() + " refused to start (" + status_name(rc) +
@@ -536,8 +539,29 @@ class PlayerLoop {
     link_ = worker_link_of(p_.estimator_);
     p_.stage_times_ = plugin_host::StageTimes(p_.estimator_.raw());
     p_.calibration_ext_ = calibration_extension(p_.estimator_.raw());
+    p_.pose_first_ext_ = split;
     status_ = CRVIOS_TRACKING_INITIALIZING;
     detector_.restart();
+  }
+
+  /// The estimator's crvios.pose_first/1, its split turned on, when the
+  /// player is to use it (before start: the split is fixed then); else null.
+  const crvios_pose_first_ext* split_before_start(plugin_host::EstimatorInstance& estimator) {
+    if (p_.config_.pose_first == profile::PoseFirst::Off) return nullptr;
+    const auto* ext = static_cast<const crvios_pose_first_ext*>(estimator.get_extension(CRVIOS_EXT_POSE_FIRST));
+    if (ext == nullptr) return nullptr;
+    if (ext->struct_size < offsetof(crvios_pose_first_ext, solve_pending) + sizeof ext->solve_pending ||
+        ext->set_split == nullptr || ext->pending_frames == nullptr || ext->solve_pending == nullptr) {
+      message(estimator.plugin_id() + ": " CRVIOS_EXT_POSE_FIRST " is incomplete; frames are done whole");
+      return nullptr;
+    }
+    const int32_t rc = ext->set_split(estimator.raw(), 1);
+    if (rc != CRVIOS_OK) {
+      message(estimator.plugin_id() + " refused the split of " CRVIOS_EXT_POSE_FIRST " (" + status_name(rc) +
+              "): " + estimator.last_error() + "; frames are done whole");
+      return nullptr;
+    }
+    return ext;
   }
 
   /// Starts `fresh` (started, no data yet) from the last good state and
@@ -570,7 +594,10 @@ class PlayerLoop {
   }
 
   /// Gives the frame to the estimator; fills the record's outcome, CPU time,
-  /// stats and status. Returns the frame's thread CPU time.
+  /// stats and status. Returns the frame's thread CPU time. An estimator
+  /// split by crvios.pose_first/1 stops after its front-end; its pose goes
+  /// out before or after the back-end work (PlayerConfig::pose_first), and
+  /// the frame's CPU and busy time are both parts'.
   int64_t process(const SensorEvent& event, FrameRecord& record) {
     std::vector<crvios_image> images(event.images.size());
     for (size_t i = 0; i < event.images.size(); ++i) {
@@ -591,19 +618,42 @@ class PlayerLoop {
     frame.images = images.data();
     const auto wall0 = std::chrono::steady_clock::now();
     const int64_t cpu0 = thread_cpu_ns();
-    const int32_t rc = p_.estimator_.add_frame(frame);
+    int32_t rc = p_.estimator_.add_frame(frame);
     // Isolated: the frame's CPU is the worker's in the call plus this
     // thread's in passing it (what it costs, as in-process).
-    const int64_t cpu_ns = thread_cpu_ns() - cpu0 + (link_ != nullptr ? link_->last_frame_cpu_ns() : 0);
+    int64_t cpu_ns = thread_cpu_ns() - cpu0 + (link_ != nullptr ? link_->last_frame_cpu_ns() : 0);
+    const crvios_pose_first_ext* split = p_.pose_first_ext_;
+    const bool waiting = rc >= 0 && split != nullptr && split->pending_frames(p_.estimator_.raw()) > 0;
+    pose_given_ = false;
+    last_pose_cpu_ns_ = cpu_ns;
+    if (waiting) {
+      record.pose_first = 0;
+      const int64_t front_board_ns = board_time(cpu_ns, wall0);
+      if (give_pose_first(cpu_ns, front_board_ns, wall0)) {
+        wait_for_board(wall0, cpu_ns);
+        pose_busy_ns_ = front_board_ns;
+        pose_wall_ns_ = steady_ns();
+        output_state(rc, event);
+        pose_given_ = true;
+        record.pose_first = 1;
+      }
+      const int64_t s0 = thread_cpu_ns();
+      const int32_t solved = split->solve_pending(p_.estimator_.raw());
+      const int64_t solve_cpu_ns = thread_cpu_ns() - s0;
+      learn_solve(solve_cpu_ns);
+      cpu_ns += solve_cpu_ns;
+      if (solved < 0) {
+        rc = solved;
+        record.reason = "estimator refused the frame's back-end work " + estimator_failure(solved);
+      }
+    }
+    int64_t board_ns = cpu_ns;
     if (p_.config_.mode == profile::PlayerMode::Realtime) {
-      const int64_t board_ns = p_.monitor_ != nullptr ? p_.monitor_->emulated_frame_wall_ns(cpu_ns) : cpu_ns;
+      board_ns = p_.monitor_ != nullptr ? p_.monitor_->emulated_frame_wall_ns(cpu_ns) : cpu_ns;
       if (virtual_realtime()) {
         virtual_busy_ns_ = board_ns;
-      } else if (board_ns > cpu_ns) {
-        // An emulated slower board (resources mode virtual) takes longer
-        // for this frame than this machine did: wait out the difference, so
-        // that the queue fills and frames are lost as they would be there.
-        std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(board_ns));
+      } else {
+        wait_for_board(wall0, cpu_ns);
       }
     }
     record.frame_cpu_ns = cpu_ns;
@@ -612,7 +662,7 @@ class PlayerLoop {
                          .count();
     if (rc < 0) {
       record.outcome = FrameOutcome::Failed;
-      record.reason = "estimator refused the frame " + estimator_failure(rc);
+      if (record.reason.empty()) record.reason = "estimator refused the frame " + estimator_failure(rc);
       ++stats_.frames_failed;
     } else {
       record.outcome = FrameOutcome::Processed;
@@ -629,6 +679,65 @@ class PlayerLoop {
       record.has_calibration = p_.calibration_ext_->get(p_.estimator_.raw(), &record.calibration) == CRVIOS_OK &&
                                record.calibration.camera_count <= CRVIOS_MAX_CAMERAS;
     }
+    if (!pose_given_) {
+      pose_busy_ns_ = board_ns;
+      pose_wall_ns_ = steady_ns();
+      output_state(rc, event);
+    }
+    return cpu_ns;
+  }
+
+  static int64_t steady_ns() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  }
+
+  /// Wall-clock play on an emulated slower board (resources mode virtual):
+  /// it takes longer for `cpu_ns` than this machine did, so wait out the
+  /// difference, and the queue fills and frames are lost as they would be there.
+  void wait_for_board(std::chrono::steady_clock::time_point wall0, int64_t cpu_ns) const {
+    if (p_.config_.mode != profile::PlayerMode::Realtime || virtual_realtime() || p_.monitor_ == nullptr) return;
+    const int64_t board_ns = p_.monitor_->emulated_frame_wall_ns(cpu_ns);
+    if (board_ns > cpu_ns) std::this_thread::sleep_until(wall0 + std::chrono::nanoseconds(board_ns));
+  }
+
+  /// How long `cpu_ns` of estimator work takes on the player's clock: the
+  /// emulated board's time, and on the wall clock at least the time it took.
+  int64_t board_time(int64_t cpu_ns, std::chrono::steady_clock::time_point wall0) const {
+    const int64_t board_ns = p_.monitor_ != nullptr ? p_.monitor_->emulated_frame_wall_ns(cpu_ns) : cpu_ns;
+    if (virtual_realtime()) return board_ns;
+    const int64_t wall_ns =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - wall0).count();
+    return std::max(board_ns, wall_ns);
+  }
+
+  /// Whether the front-end's pose goes out before the back-end work.
+  bool give_pose_first(int64_t front_cpu_ns, int64_t front_board_ns, std::chrono::steady_clock::time_point wall0) const {
+    if (p_.config_.pose_first == profile::PoseFirst::Always) return true;
+    if (p_.config_.pose_first != profile::PoseFirst::Late || !arrival_.realtime || solve_high_ns_ < 0) return false;
+    const int64_t waited_ns =
+        virtual_realtime() ? arrival_.start_ns - arrival_.arrival_ns
+                           : std::chrono::duration_cast<std::chrono::nanoseconds>(wall0.time_since_epoch()).count() -
+                                 arrival_.arrival_ns;
+    const double period_ns = p_.config_.frame_rate_hz > 0 ? 1e9 / (p_.config_.frame_rate_hz * p_.config_.rate) : 5e7;
+    const double deadline_ns =
+        p_.config_.pose_deadline_ns > 0 ? static_cast<double>(p_.config_.pose_deadline_ns) : 2.0 * period_ns;
+    const double scale = front_cpu_ns > 0 ? static_cast<double>(front_board_ns) / static_cast<double>(front_cpu_ns) : 1.0;
+    return static_cast<double>(waited_ns + front_board_ns) + solve_high_ns_ * scale > deadline_ns;
+  }
+
+  /// The expected CPU of the next back-end work: a maximum that decays
+  /// towards the mean, as the deadline policy's cost model keeps it.
+  void learn_solve(int64_t solve_cpu_ns) {
+    const double cpu = static_cast<double>(solve_cpu_ns);
+    solve_mean_ns_ = solve_mean_ns_ < 0 ? cpu : solve_mean_ns_ + 0.2 * (cpu - solve_mean_ns_);
+    solve_high_ns_ =
+        solve_high_ns_ < 0 ? cpu : std::max(cpu, solve_mean_ns_ + (solve_high_ns_ - solve_mean_ns_) * 0.95);
+  }
+
+  /// The estimator's state after the frame (or after its front-end): the
+  /// tracking status, the divergence check and the pose output.
+  void output_state(int32_t rc, const SensorEvent& event) {
     crvios_state state;
     const int32_t src = p_.estimator_.get_state(state);
     if (src == CRVIOS_OK) {
@@ -647,7 +756,6 @@ class PlayerLoop {
       status_ = CRVIOS_TRACKING_INITIALIZING;
       detector_.restart();
     }
-    return cpu_ns;
   }
 
   Player& p_;
@@ -686,6 +794,13 @@ class PlayerLoop {
   int64_t last_pose_latency_ns_ = -1;
   int64_t last_frame_busy_ns_ = -1;
   int64_t frame_wall_ns_ = 0;  ///< wall time of the last add_frame (an emulated board's wait included)
+  // crvios.pose_first/1: the frame in hand's pose output, and the back-end's cost.
+  bool pose_given_ = false;       ///< its pose went out before the back-end work
+  FrameOutcome last_outcome_ = FrameOutcome::Processed;  ///< of the last frame() call
+  int64_t pose_busy_ns_ = 0;      ///< virtual clock: from its start to its pose's output
+  int64_t pose_wall_ns_ = 0;      ///< wall clock: steady ns of its pose's output
+  int64_t last_pose_cpu_ns_ = -1;  ///< CPU of the last processed frame up to where its pose could go out
+  double solve_mean_ns_ = -1, solve_high_ns_ = -1;
   std::optional<int64_t> last_pose_t_ns_;
   /// The last state output with a pose while tracking (ok or degraded), not
   /// diverged: where a warm restart starts; the IMU samples from the last

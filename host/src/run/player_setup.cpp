@@ -2,6 +2,8 @@
 
 #include "crvios/host/error.hpp"
 
+#include <cmath>
+
 namespace crvios::run {
 
 ProfilePlugins create_profile_plugins_or_throw(const profile::Profile& profile, plugin_host::PluginRegistry& registry,
@@ -30,6 +32,9 @@ PlayerConfig make_player_config(const profile::Profile& profile, double frame_ra
   config.queue_size = profile.player.queue_size;
   config.frame_rate_hz = frame_rate_hz;
   config.virtual_clock = plays_virtual_clock(profile);
+  config.pose_first = profile.player.pose_first;
+  config.queue_full = profile.player.queue_full;
+  config.pose_deadline_ns = std::llround(profile.player.pose_deadline_ms * 1e6);
   config.divergence = profile.divergence;
   config.warm_restart = profile.isolation.warm_restart;
   config.make_estimator = [&profile, &registry, &calibration] {

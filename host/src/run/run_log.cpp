@@ -35,7 +35,8 @@ const std::vector<std::string>& frame_log_leading_columns() {
 
 const std::vector<std::string>& frame_log_trailing_columns() {
   static const std::vector<std::string> columns = {"changes",     "chi",        "process_usage", "stress_active",
-                                                   "queue_depth", "latency_ns", "diagnostics", "restart"};
+                                                   "queue_depth", "latency_ns", "diagnostics", "restart",
+                                                   "pose_first"};
   return columns;
 }
 
@@ -111,6 +112,7 @@ std::string RunLog::format_row(const FrameRecord& r) {
   add(r.pose_latency_ns >= 0 ? std::to_string(r.pose_latency_ns) : std::string());
   add(csv_field(r.diagnostics));
   add(r.restart);
+  add(r.pose_first >= 0 ? std::to_string(r.pose_first) : std::string());
   return row;
 }
 

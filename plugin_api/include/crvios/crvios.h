@@ -6,6 +6,7 @@
 #include "estimator.h"
 #include "params.h"
 #include "policy.h"
+#include "pose_first.h"
 #include "stage_times.h"
 #include "calibration_estimate.h"
 #include "status.h"

@@ -71,16 +71,28 @@ typedef struct crvios_frame_context {
   int64_t last_frame_busy_ns;         /* how long the last processed frame kept the estimator
                                          busy on the player's clock (the wall clock: its
                                          add_frame call); -1 if none or offline */
+  /* Appended: read only when struct_size >= CRVIOS_FRAME_CONTEXT_SIZE_V3
+   * (crvios_frame_context_has_pose_cpu). */
+  int64_t last_frame_pose_cpu_ns;     /* CPU time of the last processed frame before its pose
+                                         could be given: its front-end when the estimator gives
+                                         the pose before its back-end work (pose_first.h), else
+                                         last_frame_cpu_ns; -1 if none */
 } crvios_frame_context;
 
 /* The size of crvios_frame_context before the real-time fields were
- * appended, and with them. */
+ * appended, with them, and with the pose CPU time. */
 #define CRVIOS_FRAME_CONTEXT_SIZE_V1 ((uint32_t)offsetof(crvios_frame_context, frames_waiting))
 #define CRVIOS_FRAME_CONTEXT_SIZE_V2 ((uint32_t)(offsetof(crvios_frame_context, last_frame_busy_ns) + sizeof(int64_t)))
+#define CRVIOS_FRAME_CONTEXT_SIZE_V3 ((uint32_t)(offsetof(crvios_frame_context, last_frame_pose_cpu_ns) + sizeof(int64_t)))
 
 /* Whether the context carries the real-time fields. */
 static inline int crvios_frame_context_has_realtime(const crvios_frame_context* frame) {
   return frame != NULL && frame->struct_size >= CRVIOS_FRAME_CONTEXT_SIZE_V2;
+}
+
+/* Whether the context carries last_frame_pose_cpu_ns. */
+static inline int crvios_frame_context_has_pose_cpu(const crvios_frame_context* frame) {
+  return frame != NULL && frame->struct_size >= CRVIOS_FRAME_CONTEXT_SIZE_V3;
 }
 
 /* A diagnostic value a policy reports for the run log ("chi", "delta"...). */

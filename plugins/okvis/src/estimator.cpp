@@ -3,7 +3,10 @@
 #include "backend/window.hpp"
 #include "init/in_motion_start.hpp"
 
+#include <crvios/optimization/motion_only.hpp>
+
 #include <crvios/common/geometry/cv_pose.hpp>
+#include <crvios/core/geometry/so3.hpp>
 #include <crvios/core/time/cpu_clock.hpp>
 
 #include <opencv2/calib3d.hpp>
@@ -47,6 +50,15 @@ struct Estimator::Impl {
   common::StartSigmas warm_sigmas;
   int weak_frames = 0;  ///< consecutive frames with too few matched landmarks
   Eigen::Vector3d g_w;
+  /// A tracked frame whose back-end work waits (track, solve_pending).
+  struct Pending {
+    FrameReport rep;
+    common::NavState predicted, prev_state, pose;
+    bool with_cam1 = true;
+    cv::Mat cam1;  ///< kept only when a restart could need cam1's features
+  };
+  std::optional<Pending> pending;
+  bool split = false;  ///< track() computes the front-end's pose
 
   Impl(const EstimatorOptions& o, const core::CameraModel& cam0, const core::CameraModel& cam1,
        const Eigen::Isometry3d& T_i_c0, const Eigen::Isometry3d& T_i_c1)
@@ -192,6 +204,31 @@ struct Estimator::Impl {
     for (size_t i = 0; i < object.size(); ++i)
       if (!keep[i]) f0.landmark[static_cast<size_t>(index[i])] = 0;
     return common::isometry_from_rvec_tvec(rvec, tvec);
+  }
+
+  /// The front-end's pose of a frame whose solve waits (crvios.pose_first/1):
+  /// the shared motion-only step from the RANSAC pose on the RANSAC
+  /// inliers' cam0 reprojection (sigma_px, Huber at the RANSAC threshold),
+  /// under the IMU prior.
+  std::optional<common::NavState> front_end_pose(const Frame& f, const common::NavState& previous,
+                                                 const common::NavState& predicted,
+                                                 const optimization::ImuPreintegration& imu,
+                                                 const Eigen::Isometry3d& T_c0_w) const {
+    const ImageFeatures& f0 = f.images[0];
+    optimization::MotionOnlyMatches m;
+    m.T_i_c = rig.T_i_c_iso[0];
+    for (size_t k = 0; k < f0.keypoints.size(); ++k) {
+      if (f0.landmark[k] == 0) continue;
+      m.p_w.push_back(Eigen::Map<const Eigen::Vector3d>(window.landmarks.at(f0.landmark[k])->p_w.data()));
+      m.xy.push_back(rig.cam[0]->pixel_to_normalized(f0.keypoints[k].uv));
+    }
+    optimization::MotionOnlyOptions o;
+    o.sigma = options.sigma_px / rig.cam[0]->focal();
+    o.huber = options.ransac_px / rig.cam[0]->focal();
+    o.min_depth = options.stereo.min_depth;
+    const Eigen::Matrix<double, 6, 6> prior =
+        optimization::motion_only_prior(imu, previous.q_w_i.toRotationMatrix(), o);
+    return optimization::motion_only_pose(predicted, prior, T_c0_w.inverse() * m.T_i_c.inverse(), m, o);
   }
 
   /// The cam1 matches checked against the cam0 RANSAC pose; unlinks those
@@ -356,7 +393,13 @@ void Estimator::set_max_iterations(int n) {
 
 bool Estimator::initialized() const { return impl_->initialized; }
 
-common::NavState Estimator::newest_state() const { return impl_->window.newest().nav_state(); }
+common::NavState Estimator::newest_state() const {
+  return impl_->pending ? impl_->pending->pose : impl_->window.newest().nav_state();
+}
+
+bool Estimator::has_pending() const { return impl_->pending.has_value(); }
+
+void Estimator::set_split(bool on) { impl_->split = on; }
 
 common::NavState Estimator::state_at(int64_t t_ns) const {
   return optimization::propagate_to(newest_state(), impl_->imu, t_ns, impl_->options.imu_noise, impl_->g_w);
@@ -365,7 +408,13 @@ common::NavState Estimator::state_at(int64_t t_ns) const {
 Eigen::Isometry3d Estimator::T_i_c(int cam) const { return impl_->rig.T_i_c_iso[cam == 0 ? 0 : 1]; }
 
 FrameReport Estimator::process_frame(int64_t stamp_ns, const cv::Mat& cam0, const cv::Mat& cam1) {
+  FrameReport rep = track(stamp_ns, cam0, cam1);
+  return rep.pending ? solve_pending() : rep;
+}
+
+FrameReport Estimator::track(int64_t stamp_ns, const cv::Mat& cam0, const cv::Mat& cam1) {
   Impl& s = *impl_;
+  if (s.pending) solve_pending();
   const int64_t t_ns = stamp_ns + s.options.time_offset_ns;
   FrameReport rep;
   const int64_t c0 = core::thread_cpu_ns();
@@ -445,6 +494,11 @@ FrameReport Estimator::process_frame(int64_t stamp_ns, const cv::Mat& cam0, cons
     match_by_projection(s.predictions(f, c), s.options.projection, f.images[static_cast<size_t>(c)]);
   const int64_t c2 = core::thread_cpu_ns();
   const std::optional<Eigen::Isometry3d> T_c0_w = s.reject_outliers(f);
+  // The front-end's pose for a host that gives it before the solve, from
+  // the RANSAC inliers alone (landmarks made from this frame would only
+  // repeat the IMU prediction).
+  std::optional<common::NavState> front_pose;
+  if (T_c0_w && s.split) front_pose = s.front_end_pose(f, prev_state, predicted, *imu, *T_c0_w);
   if (T_c0_w && with_cam1) s.reject_cam1_outliers(f, *T_c0_w);
   const int64_t c3 = core::thread_cpu_ns();
   rep.ransac_ns = c3 - c2;
@@ -469,6 +523,32 @@ FrameReport Estimator::process_frame(int64_t stamp_ns, const cv::Mat& cam0, cons
   const int64_t c4 = core::thread_cpu_ns();
   rep.detection_ns += late_detection_ns;
   rep.matching_ns = (c2 - c1) + (c4 - c3) - late_detection_ns;
+
+  Impl::Pending& w = s.pending.emplace();
+  w.predicted = predicted;
+  w.prev_state = prev_state;
+  w.pose = predicted;
+  w.with_cam1 = with_cam1;
+  // The host's image is gone once add_frame returns; within process_frame a view is enough.
+  if (!with_cam1 && !f.keyframe) w.cam1 = s.split ? cam1.clone() : cam1;
+  if (front_pose) w.pose = *front_pose;
+  rep.pending = true;
+  w.rep = rep;
+  return rep;
+}
+
+FrameReport Estimator::solve_pending() {
+  Impl& s = *impl_;
+  if (!s.pending) throw std::logic_error("okvis: solve_pending with no frame waiting");
+  Impl::Pending w = std::move(*s.pending);
+  s.pending.reset();
+  FrameReport rep = w.rep;
+  rep.pending = false;
+  const common::NavState& predicted = w.predicted;
+  const common::NavState& prev_state = w.prev_state;
+  const bool with_cam1 = w.with_cam1;
+  Frame& f = s.window.newest();
+  const int64_t c4 = core::thread_cpu_ns();
 
   // Bias estimates far from a link's linearization point: integrate again.
   for (auto& fr : s.window.frames)
@@ -498,12 +578,12 @@ FrameReport Estimator::process_frame(int64_t stamp_ns, const cv::Mat& cam0, cons
     const bool finite = restart.p_w_i.allFinite() && restart.q_w_i.coeffs().allFinite() && restart.v_w_i.allFinite();
     if (!finite || restart.b_g.norm() > 1.0 || restart.b_a.norm() > 3.0) {
       restart = prev_state;
-      restart.t_ns = t_ns;
+      restart.t_ns = f.t_ns;
       restart.b_g.setZero();
       restart.b_a.setZero();
     }
     std::array<ImageFeatures, 2> kept = std::move(s.window.newest().images);
-    if (!with_cam1 && !f.keyframe) kept[1] = s.detector.detect(cam1);
+    if (!with_cam1 && !f.keyframe) kept[1] = s.detector.detect(w.cam1);
     for (ImageFeatures& img : kept) std::fill(img.landmark.begin(), img.landmark.end(), 0);
     FrameReport restart_rep;
     s.start(restart, std::move(kept), 0.05, 0.5, restart_rep);

@@ -115,6 +115,7 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
     o.time_offset_ns = calibration().cameras[0].time_offset_ns;
     try {
       estimator_ = std::make_unique<crvios::okvis::Estimator>(o, rig().cam0, *rig().cam1, rig().T_i_c0, rig().T_i_c1);
+      estimator_->set_split(split());
     } catch (const std::invalid_argument& e) {
       return fail(e.what(), CRVIOS_ERR_BAD_CONFIG);
     }
@@ -132,25 +133,61 @@ class OkvisPlugin : public crvios::common::plugin::EstimatorPlugin {
     return CRVIOS_OK;
   }
 
+  bool has_pose_first() const override { return true; }
+
   int32_t process(const FrameImages& images, crvios_frame_stats& stats) override {
     const int64_t t0 = crvios::core::thread_cpu_ns();
-    const FrameReport r = estimator_->process_frame(images.t_ns, images.cam0, images.cam1);
+    const FrameReport r = split() ? estimator_->track(images.t_ns, images.cam0, images.cam1)
+                                  : estimator_->process_frame(images.t_ns, images.cam0, images.cam1);
     const int64_t t1 = crvios::core::thread_cpu_ns();
     last_t_ns_ = images.t_ns;
+    if (r.pending) {
+      reset_ = false;
+      stages_.add(r, stages());
+      report_stats(r, t1 - t0, stats);
+      defer_backend();
+      return CRVIOS_OK;
+    }
+    finish(r, t1 - t0, stats);
+    return CRVIOS_OK;
+  }
+
+  int32_t solve(crvios_frame_stats& stats) override {
+    const int64_t t0 = crvios::core::thread_cpu_ns();
+    const FrameReport r = estimator_->solve_pending();
+    // process() left the front-end's CPU in the stats: the frame's so far.
+    const int64_t cpu = crvios::core::thread_cpu_ns() - t0 + stats.frontend_ns + stats.backend_ns;
+    // The front-end's stage times were added when it ran.
+    FrameReport back = r;
+    back.detection_ns = back.matching_ns = back.ransac_ns = 0;
+    stages_.add(back, stages());
+    finish_stats(r, cpu, stats);
+    return CRVIOS_OK;
+  }
+
+  void finish(const FrameReport& r, int64_t cpu_ns, crvios_frame_stats& stats) {
+    stages_.add(r, stages());
+    finish_stats(r, cpu_ns, stats);
+  }
+
+  void finish_stats(const FrameReport& r, int64_t cpu_ns, crvios_frame_stats& stats) {
     reset_ = r.reset;
     if (r.reset) {
-      std::fprintf(stderr, "okvis: t=%lld: reset (%s)\n", static_cast<long long>(images.t_ns), r.reset_reason.c_str());
+      std::fprintf(stderr, "okvis: t=%lld: reset (%s)\n", static_cast<long long>(last_t_ns_), r.reset_reason.c_str());
     }
-    stages_.add(r, stages());
+    report_stats(r, cpu_ns, stats);
+  }
+
+  /// `cpu_ns`: the frame's thread CPU so far (front-end, and the solve once run).
+  static void report_stats(const FrameReport& r, int64_t cpu_ns, crvios_frame_stats& stats) {
     stats.features_detected = r.detected;
     stats.features_tracked = r.matched;
     stats.features_stereo_matched = r.stereo_matched;
     stats.features_used = r.landmarks_used;
     stats.window_states = r.window_states;
-    stats.iterations = r.iterations;
+    stats.iterations = r.pending ? -1 : r.iterations;
     stats.frontend_ns = r.detection_ns + r.matching_ns + r.ransac_ns;
-    stats.backend_ns = (t1 - t0) - stats.frontend_ns;
-    return CRVIOS_OK;
+    stats.backend_ns = cpu_ns - stats.frontend_ns;
   }
 
   uint32_t tracking_status() const override {

@@ -31,7 +31,8 @@ class VinsStages {
  public:
   explicit VinsStages(crvios::sdk::StageTable& table)
       : frontend_(table),
-        first_(table.declare({"backend.preintegration", "IMU preintegration to the frame, state prediction"})) {
+        first_(table.declare({"backend.preintegration",
+                              "IMU preintegration to the frame, state prediction (split: and its motion-only pose)"})) {
     table.declare({"backend.triangulation", "repropagation at moved biases, triangulation of new tracks"});
     table.declare({"backend.solve", "the window's optimization and outlier removal"});
     table.declare({"backend.marginalization", "the prior after a slot leaves the window"});
@@ -40,7 +41,10 @@ class VinsStages {
   void add(const crvios::common::TrackerStats& tracker, const crvios::vins::WindowReport& r,
            crvios::sdk::StageTable& table) const {
     frontend_.add(tracker, table);
-    table.add(first_, r.preintegration_ns);
+    add_window(r, table);
+  }
+  void add_window(const crvios::vins::WindowReport& r, crvios::sdk::StageTable& table) const {
+    table.add(first_, r.preintegration_ns + r.pose_ns);
     table.add(first_ + 1, r.triangulation_ns);
     table.add(first_ + 2, r.solve_ns);
     table.add(first_ + 3, r.marginalization_ns);
@@ -256,6 +260,22 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
       const int64_t td_ns = static_cast<int64_t>(std::llround(window_->time_offset_s() * 1e9));
       if (td_ns > 0 && newest_imu_ns_ < images.t_ns + td_ns) {
         pending_ = PendingFrame{images.t_ns, features_};
+      } else if (split() && window_->initialized()) {
+        // crvios.pose_first/1: the pose from the tracks now, the solve in solve().
+        report = window_->track_frame(images.t_ns, features_);
+        previous_given_ = true;
+        if (report.pending) {
+          lost_this_frame_ = false;
+          crvios::common::plugin::add_tracker_stats(tracker_->stats(), false, stats);
+          stage_index_.add(tracker_->stats(), report, stages());
+          stats.window_states = report.window_states;
+          stats.iterations = -1;
+          stats.frontend_ns = fe1 - fe0;
+          stats.backend_ns = crvios::core::thread_cpu_ns() - fe1;
+          defer_backend();
+          return CRVIOS_OK;
+        }
+        ran = true;
       } else {
         report = run_window(images.t_ns, features_);
         ran = true;
@@ -285,6 +305,25 @@ class VinsPlugin : public crvios::common::plugin::EstimatorPlugin {
     stats.iterations = report.iterations;
     stats.frontend_ns = fe1 - fe0;
     stats.backend_ns = be1 - fe1;
+    return CRVIOS_OK;
+  }
+
+  bool has_pose_first() const override { return true; }
+
+  int32_t solve(crvios_frame_stats& stats) override {
+    const int64_t t0 = crvios::core::thread_cpu_ns();
+    crvios::vins::WindowReport report = window_->solve_pending();
+    if (report.reset)
+      std::fprintf(stderr, "vins: t=%lld: reset (%s)\n", static_cast<long long>(last_t_ns_), report.reset_reason.c_str());
+    lost_this_frame_ = report.reset;
+    crvios::vins::WindowReport back = report;
+    back.preintegration_ns = back.pose_ns = 0;  // counted when the front-end ran
+    stage_index_.add_window(back, stages());
+    stats.features_used = report.features_used;
+    stats.window_states = report.window_states;
+    window_states_ = report.window_states;
+    stats.iterations = report.iterations;
+    stats.backend_ns += crvios::core::thread_cpu_ns() - t0;
     return CRVIOS_OK;
   }
 

@@ -1,6 +1,10 @@
 #include "crvios/test_support/runs.hpp"
 
+#include <crvios/host/eval/trajectory.hpp>
 #include <crvios/host/profile/profile.hpp>
+
+#include <algorithm>
+#include <limits>
 
 #include <fstream>
 #include <stdexcept>
@@ -23,6 +27,27 @@ run::RunResult run_profile_text(const std::string& profile_json, const fs::path&
   options.out_dir = out_dir;
   options.groundtruth = groundtruth;
   return run_profile_text(profile_json, options);
+}
+
+PoseFirstRuns run_pose_first_variants(const std::string& profile_json, const fs::path& dataset, const fs::path& dir) {
+  const std::string offline = R"("mode": "offline")";
+  PoseFirstRuns r;
+  r.whole = run_profile_text(profile_json, dataset, dir / "whole");
+  r.late = run_profile_text(with_text_after(profile_json, offline, R"(, "pose_first": "late")"), dataset, dir / "late");
+  r.always =
+      run_profile_text(with_text_after(profile_json, offline, R"(, "pose_first": "always")"), dataset, dir / "always");
+  return r;
+}
+
+double max_position_difference(const fs::path& a, const fs::path& b) {
+  const eval::Trajectory ta = eval::read_trajectory(a.string()), tb = eval::read_trajectory(b.string());
+  if (ta.size() != tb.size()) return std::numeric_limits<double>::infinity();
+  double worst = 0.0;
+  for (size_t k = 0; k < ta.size(); ++k) {
+    if (ta[k].t_ns != tb[k].t_ns) return std::numeric_limits<double>::infinity();
+    worst = std::max(worst, (ta[k].p - tb[k].p).norm());
+  }
+  return worst;
 }
 
 namespace {

@@ -71,3 +71,31 @@ TEST_CASE("okvis plugin with cam1 detected only in keyframes: tracks, and detect
   // cam1 is skipped in the frames that do not become keyframes: most of them.
   CHECK(n_keyframes < 0.8 * n_every);
 }
+
+TEST_CASE("okvis split by crvios.pose_first/1: solved at once it is the whole frame; its front-end's poses track") {
+  const fs::path dir = fs::path(CRVIOS_TEST_TMP_DIR) / "okvis_sim_medium_pose_first";
+  const fs::path data = dir / "data";
+  const crvios::sim::SimResult sim = crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 6.0, 4);
+  REQUIRE(sim.frames > 110);
+  const crvios::test_support::PoseFirstRuns r = crvios::test_support::run_pose_first_variants(kProfile, data, dir);
+  REQUIRE(r.whole.summary["ate_matched_poses"].get<int>() > 90);
+  // Offline, "late" never gives a pose first: every frame is solved before
+  // its pose goes out, the same computation as without the split (equal to
+  // rounding: the heap differs, and with it Eigen's summation order).
+  CHECK(crvios::test_support::max_position_difference(dir / "whole" / "trajectory.tum", dir / "late" / "trajectory.tum") <
+        1e-6);
+  REQUIRE(r.always.summary.contains("ate_trans_rmse_m"));
+  const double ate_whole = r.whole.summary["ate_trans_rmse_m"].get<double>();
+  const double ate_front = r.always.summary["ate_trans_rmse_m"].get<double>();
+  MESSAGE("okvis, front-end poses (motion-only step): ATE posyaw " << ate_front << " m against " << ate_whole
+                                                                 << " m solved");
+  CHECK(r.always.summary["frames_failed"].get<int>() == 0);
+  CHECK(r.always.summary["ate_matched_poses"].get<int>() > 90);
+  // Every frame's pose from the front-end alone, with the window still
+  // solved after it: a visual pose, a few times the solved error at most.
+  CHECK(ate_front < 0.05);
+  size_t first = 0;
+  for (const auto& row : crvios::test_support::read_frames_csv(dir / "always" / "frames.csv"))
+    first += row.at("pose_first") == "1" ? 1 : 0;
+  CHECK(first > 90);
+}

@@ -48,14 +48,17 @@ struct Run {
   std::vector<double> board_cpu_ns;  ///< per frame, 0 when dropped
 };
 
+/// `cost_scale` multiplies the frame's CPU; `pose_part` is the part of it
+/// before the pose (an estimator split by crvios.pose_first/1 below 1).
 Run play(test::Estimator& e, crvios::sdk::Policy& policy, int frames, double (*load)(int),
-         uint32_t context_size = sizeof(crvios_frame_context), int initializing_frames = 0) {
+         uint32_t context_size = sizeof(crvios_frame_context), int initializing_frames = 0, double cost_scale = 1.0,
+         double pose_part = 1.0) {
   test::LogicPolicy link(policy, "deadline");
   test::Target target(e);
   crvios::plugin_host::PolicyChain chain(target, {&link});
   chain.start(e.cpu, 20);
   Run run;
-  int64_t last_cpu = -1, last_busy = -1, last_latency = -1;
+  int64_t last_cpu = -1, last_busy = -1, last_latency = -1, last_pose_cpu = -1;
   for (int k = 0; k < frames; ++k) {
     const bool initializing = k < initializing_frames;
     ChainFrame f{1000000000LL + k * kPeriodNs, static_cast<uint64_t>(k),
@@ -65,6 +68,7 @@ Run play(test::Estimator& e, crvios::sdk::Policy& policy, int frames, double (*l
     f.last_pose_latency_ns = last_latency;
     f.frame_period_ns = kPeriodNs;
     f.last_frame_busy_ns = last_busy;
+    f.last_frame_pose_cpu_ns = last_pose_cpu;
     f.context_size = context_size;
     const ChainDecision d = chain.decide(f);
     const double phi = e.value(CRVIOS_PARAM_FRONTEND_MAX_FEATURES);
@@ -78,9 +82,10 @@ Run play(test::Estimator& e, crvios::sdk::Policy& policy, int frames, double (*l
     }
     run.outcome += 'P';
     // Initializing costs 60 ms a frame (vins's structure from motion), whatever the setting.
-    last_cpu = initializing ? 60000000 : std::llround(1e6 + 2e4 * phi);
+    last_cpu = initializing ? 60000000 : std::llround(cost_scale * (1e6 + 2e4 * phi));
     last_busy = std::llround(static_cast<double>(last_cpu) * kScale / (1.0 - load(k)));
-    last_latency = last_busy;
+    last_pose_cpu = std::llround(static_cast<double>(last_cpu) * pose_part);
+    last_latency = std::llround(static_cast<double>(last_busy) * pose_part);
     run.board_cpu_ns.push_back(static_cast<double>(last_cpu) * kScale);
     chain.finish(d, FrameFate::Processed);
   }
@@ -90,6 +95,8 @@ Run play(test::Estimator& e, crvios::sdk::Policy& policy, int frames, double (*l
 /// 88 % from frame 100 (5 s) to frame 199, as the stress profiles' windows.
 double stress(int k) { return k >= 100 && k < 200 ? 0.88 : 0.0; }
 double quiet(int) { return 0.0; }
+/// Half the core from frame 100 to frame 199.
+double half(int k) { return k >= 100 && k < 200 ? 0.5 : 0.0; }
 
 }  // namespace
 
@@ -223,4 +230,21 @@ TEST_CASE("deadline: the frames of initialization teach the cost model nothing")
   const Run run = play(e, *policy, 200, quiet, sizeof(crvios_frame_context), 20);
   CHECK(run.outcome == std::string(200, 'P'));
   for (double phi : run.features) CHECK(phi == 150);
+}
+
+TEST_CASE("deadline: with the pose before the back-end work, latency is planned on the front-end alone") {
+  // A frame 7.3 times the usual cost; under half the core it takes 82 ms on
+  // the board: over the 80 ms latency target (0.8 x 100 ms) as a whole, yet
+  // within two periods' budget. Whole frames: the policy must go down a rung.
+  // With the pose after the front-end (30 % of the frame) it need not.
+  test::Estimator whole_e = vins_like(), split_e = vins_like(), old_e = vins_like();
+  std::unique_ptr<crvios::sdk::Policy> whole_p(make_deadline()), split_p(make_deadline()), old_p(make_deadline());
+  const Run whole = play(whole_e, *whole_p, 200, half, sizeof(crvios_frame_context), 0, 7.3, 1.0);
+  const Run split = play(split_e, *split_p, 200, half, sizeof(crvios_frame_context), 0, 7.3, 0.3);
+  const Run old = play(old_e, *old_p, 200, half, CRVIOS_FRAME_CONTEXT_SIZE_V2, 0, 7.3, 0.3);
+  CHECK(whole.features[150] < 150);
+  CHECK(split.features[150] == 150);
+  // A host without the field: the whole frame counts, as before.
+  CHECK(old.features == whole.features);
+  CHECK(old.outcome == whole.outcome);
 }

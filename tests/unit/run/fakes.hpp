@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <optional>
 #include <set>
@@ -21,7 +22,10 @@ namespace fakes {
 /// x is the number of processed frames. Config: {"init_frames": n,
 /// "sleep_ms": per-frame sleep, "busy_us": per-frame busy loop, "fail_start": bool,
 /// "warm": bool (has crvios.warm_start/1: x then continues from the given
-/// state's), "jump_at": n (the n-th processed frame's x jumps by 1e6 m)}.
+/// state's), "jump_at": n (the n-th processed frame's x jumps by 1e6 m),
+/// "back_busy_us": n (has crvios.pose_first/1: split, a frame's busy_us is
+/// its front-end and n more its back-end work; x is half a metre short
+/// while that work waits)}.
 class Estimator : public crvios::sdk::Estimator {
  public:
   static Estimator*& last() {
@@ -36,6 +40,7 @@ class Estimator : public crvios::sdk::Estimator {
     fail_start = j.value("fail_start", false);
     warm_capable = j.value("warm", false);
     jump_at = j.value("jump_at", -1);
+    back_busy_us = j.value("back_busy_us", -1);
     declare_param({"frontend.max_features", "features", "", 10, 500, 150, true, true});
     declare_param({"backend.window_size", "window", "", 2, 30, 10, true, false});
     declare_param({"fake.gain", "gain", "", 0, 1, 0.5, false, true});
@@ -57,12 +62,27 @@ class Estimator : public crvios::sdk::Estimator {
     warm = s;
     return CRVIOS_OK;
   }
+  static void busy_for(int us) {
+    if (us <= 0) return;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::microseconds(us);
+    volatile double x = 0;
+    while (std::chrono::steady_clock::now() < end) x = x + 1.0;
+  }
+  bool has_pose_first() const override { return back_busy_us >= 0; }
+  uint32_t on_pending_frames() const override { return pending ? 1u : 0u; }
+  int32_t on_solve_pending() override {
+    busy_for(back_busy_us);
+    pending = false;
+    ++solves;
+    return CRVIOS_OK;
+  }
   int32_t on_frame(const crvios_frame& f) override {
     if (sleep_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(sleep_ms));
-    if (busy_us > 0) {
-      const auto end = std::chrono::steady_clock::now() + std::chrono::microseconds(busy_us);
-      volatile double x = 0;
-      while (std::chrono::steady_clock::now() < end) x = x + 1.0;
+    busy_for(busy_us);
+    if (split()) {
+      pending = true;
+    } else {
+      busy_for(back_busy_us);
     }
     frame_times.push_back(f.t_ns);
     features_seen.push_back(params().value("frontend.max_features"));
@@ -76,7 +96,7 @@ class Estimator : public crvios::sdk::Estimator {
                                                                           : CRVIOS_TRACKING_OK;
     out.flags = out.status == CRVIOS_TRACKING_OK ? CRVIOS_STATE_POSE_VALID : 0u;
     out.p_w_i[0] = (warm ? warm->p_w_i[0] : 0.0) + static_cast<double>(frame_times.size()) +
-                   (static_cast<int>(frame_times.size()) == jump_at ? 1e6 : 0.0);
+                   (static_cast<int>(frame_times.size()) == jump_at ? 1e6 : 0.0) - (pending ? 0.5 : 0.0);
     out.q_w_i[3] = 1;
     return CRVIOS_OK;
   }
@@ -93,7 +113,9 @@ class Estimator : public crvios::sdk::Estimator {
     return CRVIOS_OK;
   }
 
-  int init_frames = 0, sleep_ms = 0, busy_us = 0, jump_at = -1;
+  int init_frames = 0, sleep_ms = 0, busy_us = 0, jump_at = -1, back_busy_us = -1;
+  bool pending = false;
+  int solves = 0;
   bool fail_start = false, warm_capable = false;
   std::optional<crvios_warm_state> warm;  ///< the warm start given
   double window_at_start = -1, features_at_start = -1;
@@ -199,10 +221,11 @@ class Monitor : public crvios::resources::ResourceMonitor {
   bool stress_active() const override { return polls.size() > 10; }
   /// board_ns > 0: every processed frame takes the monitored CPU that long.
   int64_t emulated_frame_wall_ns(int64_t frame_cpu_ns) const override {
-    return board_ns > 0 ? board_ns : frame_cpu_ns;
+    return board_ns > 0 ? board_ns : std::llround(static_cast<double>(frame_cpu_ns) * board_scale);
   }
 
   int64_t board_ns = 0;
+  double board_scale = 1.0;  ///< with board_ns 0: the board's time per CPU ns
   std::thread::id pinned_thread;
   std::vector<std::pair<int64_t, int64_t>> polls;
 

@@ -2,6 +2,8 @@
 // initializing, parameter changes, resource samples, and real-time loss.
 #include <doctest/doctest.h>
 
+#include <cmath>
+
 #include "crvios/host/error.hpp"
 #include "fakes.hpp"
 
@@ -471,4 +473,97 @@ TEST_CASE("a player can speak to its policies as an older host would") {
     CHECK(c.struct_size == CRVIOS_FRAME_CONTEXT_SIZE_V1);
     CHECK_FALSE(crvios_frame_context_has_realtime(&c));
   }
+}
+
+namespace {
+struct SplitRun {
+  std::vector<crvios::run::FrameRecord> frames;
+  std::vector<crvios_state> poses;
+  std::vector<crvios_frame_context> contexts;
+  int solves = 0;
+};
+
+/// The fake split into a 2 ms front-end and a 20 ms back-end, 12 frames
+/// 100 ms apart (none waits), on the virtual clock when `realtime`.
+SplitRun split_run(crvios::profile::PoseFirst mode, int64_t deadline_ns, bool realtime) {
+  fakes::Instances inst(R"({"busy_us": 2000, "back_busy_us": 20000})", {"{}"});
+  fakes::Recorder rec;
+  fakes::Monitor monitor(1000);
+  PlayerConfig config = realtime ? virtual_clock_config(3) : PlayerConfig{};
+  config.pose_first = mode;
+  config.pose_deadline_ns = deadline_ns;
+  Player player(inst.estimator, inst.policies, &monitor, config, &rec);
+  fakes::Source source(12, 100000000, 2);
+  player.run(source);
+  return {rec.frames, rec.poses, fakes::Policy::all().at(0)->contexts, fakes::Estimator::last()->solves};
+}
+}  // namespace
+
+TEST_CASE("pose first: off, the split is never asked for and frames are done whole") {
+  const SplitRun r = split_run(crvios::profile::PoseFirst::Off, 0, true);
+  CHECK(r.solves == 0);
+  REQUIRE(r.poses.size() == 12);
+  for (const auto& f : r.frames) CHECK(f.pose_first == -1);
+  for (const auto& p : r.poses) CHECK(p.p_w_i[0] == std::round(p.p_w_i[0]));
+}
+
+TEST_CASE("pose first: always, the front-end's pose goes out and the back-end work follows in the same frame") {
+  const SplitRun r = split_run(crvios::profile::PoseFirst::Always, 0, false);
+  CHECK(r.solves == 12);
+  REQUIRE(r.poses.size() == 12);
+  for (size_t k = 0; k < 12; ++k) {
+    CHECK(r.frames[k].pose_first == 1);
+    CHECK(r.poses[k].p_w_i[0] == doctest::Approx(static_cast<double>(k) + 0.5));
+  }
+  // The policy sees the frame's whole CPU and the part before its pose.
+  for (size_t k = 1; k < r.contexts.size(); ++k) {
+    CHECK(r.contexts[k].struct_size == sizeof(crvios_frame_context));
+    CHECK(r.contexts[k].last_frame_pose_cpu_ns > 0);
+    CHECK(r.contexts[k].last_frame_pose_cpu_ns < r.contexts[k].last_frame_cpu_ns);
+  }
+}
+
+TEST_CASE("pose first: late gives the front-end's pose only when the solve would miss the deadline") {
+  // 10 ms: once one solve (20 ms) is known, waiting for it is late.
+  const SplitRun tight = split_run(crvios::profile::PoseFirst::Late, 10000000, true);
+  REQUIRE(tight.frames.size() == 12);
+  CHECK(tight.frames[0].pose_first == 0);  // no solve seen yet
+  for (size_t k = 1; k < 12; ++k) {
+    CHECK(tight.frames[k].pose_first == 1);
+    // The pose's latency is the front-end's time; the frame's CPU both parts'.
+    CHECK(tight.frames[k].pose_latency_ns < 10000000);
+    CHECK(tight.frames[k].frame_cpu_ns > tight.frames[k].pose_latency_ns);
+  }
+  // 1 s: the solve always fits; the solved pose goes out, as without the split.
+  const SplitRun roomy = split_run(crvios::profile::PoseFirst::Late, 1000000000, true);
+  for (const auto& f : roomy.frames) CHECK(f.pose_first == 0);
+  REQUIRE(roomy.poses.size() == 12);
+  for (size_t k = 0; k < 12; ++k) CHECK(roomy.poses[k].p_w_i[0] == doctest::Approx(static_cast<double>(k + 1)));
+  // Offline there is no deadline: solved first.
+  const SplitRun offline = split_run(crvios::profile::PoseFirst::Late, 10000000, false);
+  for (const auto& f : offline.frames) CHECK(f.pose_first == 0);
+}
+
+TEST_CASE("real time on the virtual clock, queue_full ask_oldest: a frame the policies drop holds no place in the queue") {
+  // Frames every 10 ms, 25 ms per processed frame, one may wait; the policy
+  // drops f1. Lose-newest: f2 arrives at 20 ms while f1 waits and is lost,
+  // though f1 is then dropped. Ask-oldest: f1's drop frees its place, f2
+  // enters and starts at 25 ms; f3 waits for it and f4 is lost.
+  auto outcomes = [](crvios::profile::QueueFull full) {
+    fakes::Instances inst(R"({})", {R"({"drop": [1]})"});
+    fakes::Recorder rec;
+    fakes::Monitor monitor(1000);
+    monitor.board_ns = 25000000;
+    PlayerConfig config = virtual_clock_config(1);
+    config.queue_full = full;
+    Player player(inst.estimator, inst.policies, &monitor, config, &rec);
+    fakes::Source source(8, 10000000, 2);
+    player.run(source);
+    std::string out;
+    for (const auto& f : rec.frames)
+      out += f.outcome == FrameOutcome::Processed ? 'P' : f.outcome == FrameOutcome::Lost ? 'L' : 'D';
+    return out;
+  };
+  CHECK(outcomes(crvios::profile::QueueFull::LoseNewest).substr(0, 3) == "PDL");
+  CHECK(outcomes(crvios::profile::QueueFull::AskOldest).substr(0, 5) == "PDPPL");
 }

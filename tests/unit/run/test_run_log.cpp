@@ -83,9 +83,9 @@ TEST_CASE("the run log writes a header, one row per frame and the poses, each li
   CHECK(frames[1].find(",4500000,") != std::string::npos);
   CHECK(frames[2].find(",dropped,\"agility_dropper: low agility, alpha=0.1\",initializing,") != std::string::npos);
   CHECK(frames[2].find(",120,5,frontend.max_features=120,87.5,") != std::string::npos);
-  CHECK(frames[0].substr(frames[0].size() - 20) == ",diagnostics,restart");
+  CHECK(frames[0].substr(frames[0].size() - 31) == ",diagnostics,restart,pose_first");
   CHECK(frames[1].back() == ',');  // no restart: empty
-  CHECK(frames[2].substr(frames[2].size() - 5) == ",warm");
+  CHECK(frames[2].substr(frames[2].size() - 6) == ",warm,");
   const auto poses = lines_of(dir / "trajectory.tum");
   REQUIRE(poses.size() == 1);
   std::istringstream pose(poses[0]);

@@ -127,3 +127,27 @@ TEST_CASE("vins plugin on the real EuRoC V1_01_motion_mono frames: initializes, 
   CHECK(sim3.scale < 1.1);
   CHECK(posyaw.trans_rmse_m < 0.10);
 }
+
+TEST_CASE("vins split by crvios.pose_first/1: solved at once it is the whole frame; its front-end's poses track") {
+  const fs::path dir = fs::path(CRVIOS_TEST_TMP_DIR) / "vins_sim_medium_pose_first";
+  const fs::path data = dir / "data";
+  const crvios::sim::SimResult sim = crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 10.0, 4);
+  REQUIRE(sim.frames > 180);
+  const crvios::test_support::PoseFirstRuns r = crvios::test_support::run_pose_first_variants(kProfile, data, dir);
+  REQUIRE(r.whole.summary["ate_matched_poses"].get<int>() > 100);
+  // Offline, "late" solves every frame before its pose goes out: the
+  // computation of whole frames (equal to rounding).
+  CHECK(crvios::test_support::max_position_difference(dir / "whole" / "trajectory.tum", dir / "late" / "trajectory.tum") <
+        1e-6);
+  REQUIRE(r.always.summary.contains("ate_trans_rmse_m"));
+  const double ate_whole = r.whole.summary["ate_trans_rmse_m"].get<double>();
+  const double ate_front = r.always.summary["ate_trans_rmse_m"].get<double>();
+  size_t first = 0;
+  for (const auto& row : crvios::test_support::read_frames_csv(dir / "always" / "frames.csv"))
+    first += row.at("pose_first") == "1" ? 1 : 0;
+  MESSAGE("vins, front-end poses (motion-only step) on " << first << " solved frames: ATE posyaw " << ate_front
+                                                          << " m against " << ate_whole << " m solved");
+  CHECK(r.always.summary["frames_failed"].get<int>() == 0);
+  CHECK(first > 50);
+  CHECK(ate_front < 1.5 * ate_whole + 0.01);
+}

@@ -29,6 +29,14 @@
 //   CRVIOS_LIBRARY(crvios::sdk::estimator_entry<MyEstimator>({"my_est", "My estimator", "1.0.0",
 //                                                             "me", "what it is"}))
 //
+// Pose first (extension crvios.pose_first/1, pose_first.h): override
+// has_pose_first() to return true, on_pending_frames() and
+// on_solve_pending(); in on_frame, when split() is on, stop after the
+// front-end and leave the back-end work for on_solve_pending. The SDK
+// checks the lifecycle (set_split before start, solve after) and runs the
+// waiting work before the next frame; stage times added in
+// on_solve_pending join the frame's.
+//
 // Exceptions thrown by the class never cross the C boundary: they become
 // CRVIOS_ERR_INTERNAL (or CRVIOS_ERR_BAD_CONFIG from a constructor) with the
 // exception text in last_error.
@@ -304,6 +312,28 @@ class Estimator : public InstanceBase {
     return status;
   }
 
+  /// True when the class implements the split (crvios.pose_first/1).
+  virtual bool has_pose_first() const { return false; }
+  /// Frames whose back-end work waits (0 or 1).
+  virtual uint32_t on_pending_frames() const { return 0; }
+  /// Does the waiting back-end work; called only when some waits.
+  virtual int32_t on_solve_pending() { return CRVIOS_ERR_UNSUPPORTED; }
+  /// The host asked add_frame to stop after the front-end.
+  bool split() const { return split_; }
+
+  int32_t checked_set_split(uint32_t on) {
+    if (started()) return fail("set_split after start", CRVIOS_ERR_BAD_STATE);
+    split_ = on != 0;
+    return CRVIOS_OK;
+  }
+  int32_t checked_solve_pending() {
+    if (!started()) return fail("solve_pending before start", CRVIOS_ERR_BAD_STATE);
+    if (on_pending_frames() == 0) return CRVIOS_NOT_READY;
+    const int32_t status = on_solve_pending();
+    if (status >= 0) stages_.publish(last_frame_ns_);
+    return status;
+  }
+
   int32_t checked_imu(const crvios_imu_sample* s) {
     if (!started()) return fail("add_imu before start", CRVIOS_ERR_BAD_STATE);
     if (s == nullptr) return fail("NULL IMU sample");
@@ -329,6 +359,12 @@ class Estimator : public InstanceBase {
         return fail("image size differs from the calibration");
     }
     if (have_frame_ && f->t_ns <= last_frame_ns_) return fail("frame out of order", CRVIOS_ERR_OUT_OF_ORDER);
+    if (on_pending_frames() > 0) {
+      // The host did not ask for the waiting work: it comes first.
+      const int32_t solved = on_solve_pending();
+      if (solved < 0) return solved;
+      stages_.publish(last_frame_ns_);
+    }
     have_frame_ = true;
     last_frame_ns_ = f->t_ns;
     stages_.begin_frame();
@@ -349,7 +385,7 @@ class Estimator : public InstanceBase {
  private:
   StageTable stages_;
   crvios_calibration calibration_;
-  bool have_imu_ = false, have_frame_ = false, warm_started_ = false;
+  bool have_imu_ = false, have_frame_ = false, warm_started_ = false, split_ = false;
   int64_t last_imu_ns_ = 0, last_frame_ns_ = 0;
 };
 
@@ -440,6 +476,26 @@ inline const crvios_warm_start_ext* warm_start_extension() {
   return &ext;
 }
 
+/// crvios.pose_first/1 over the Estimator's split; one table per library.
+inline const crvios_pose_first_ext* pose_first_extension() {
+  using H = EstimatorHolder;
+  static const crvios_pose_first_ext ext = [] {
+    crvios_pose_first_ext x{};
+    x.struct_size = sizeof x;
+    x.set_split = [](const crvios_estimator* s, uint32_t on) {
+      Estimator* e = H::get(s);
+      return guard(e, [&] { return e->checked_set_split(on); });
+    };
+    x.pending_frames = [](const crvios_estimator* s) { return H::get(s)->on_pending_frames(); };
+    x.solve_pending = [](const crvios_estimator* s) {
+      Estimator* e = H::get(s);
+      return guard(e, [&] { return e->checked_solve_pending(); });
+    };
+    return x;
+  }();
+  return &ext;
+}
+
 template <class T>
 const crvios_estimator* make_estimator(const crvios_estimator_config& config) {
   using H = EstimatorHolder;
@@ -507,6 +563,8 @@ const crvios_estimator* make_estimator(const crvios_estimator_config& config) {
       return stage_times_extension();
     if (id != nullptr && e->has_warm_start() && std::strcmp(id, CRVIOS_EXT_WARM_START) == 0)
       return warm_start_extension();
+    if (id != nullptr && e->has_pose_first() && std::strcmp(id, CRVIOS_EXT_POSE_FIRST) == 0)
+      return pose_first_extension();
     return e->on_extension(id);
   };
   return &holder.release()->vtable;

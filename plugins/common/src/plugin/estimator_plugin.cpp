@@ -87,6 +87,14 @@ int32_t EstimatorPlugin::on_warm_start(const crvios_warm_state& state) {
   return warm_start(*start);
 }
 
+int32_t EstimatorPlugin::on_solve_pending() {
+  pending_ = false;
+  crvios_frame_stats stats = stats_;
+  const int32_t status = solve(stats);
+  if (status >= 0) stats_ = stats;
+  return status;
+}
+
 int32_t EstimatorPlugin::on_frame_stats(crvios_frame_stats& out) {
   if (!have_stats_) return CRVIOS_NOT_READY;
   out = stats_;

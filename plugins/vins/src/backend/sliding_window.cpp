@@ -6,6 +6,7 @@
 
 #include <crvios/core/geometry/so3.hpp>
 #include <crvios/core/time/cpu_clock.hpp>
+#include <crvios/optimization/motion_only.hpp>
 #include <crvios/optimization/pose_manifold.hpp>
 
 #include <cmath>
@@ -37,6 +38,14 @@ struct SlidingWindow::Impl {
   std::optional<common::NavState> warm;  ///< initialize_from's state until the window is solved from it
   int frames_since_attempt = 0;
   int resets = 0;
+  /// A frame track_frame left: its slot time, features and report so far, and its pose.
+  struct Pending {
+    int64_t t_ns = 0;
+    FrameFeatures features;
+    WindowReport report;
+    common::NavState pose;
+  };
+  std::optional<Pending> pending;
 
   int capacity() const { return options.window_size + 1; }
   std::shared_ptr<optimization::ImuPreintegration> preintegrate(int64_t t0_ns, int64_t t1_ns,
@@ -50,6 +59,9 @@ struct SlidingWindow::Impl {
   void slide(bool keyframe);
   void reset_window(int64_t t_ns, const FrameFeatures& features);
   void remove_outliers();
+  /// The new slot's pose from the tracks with depth seen in it.
+  common::NavState front_end_pose() const;
+  WindowReport finish_frame(int64_t t_ns, const FrameFeatures& features, WindowReport report);
 };
 
 SlidingWindow::SlidingWindow(const WindowOptions& options, std::shared_ptr<const core::CameraModel> camera,
@@ -99,7 +111,28 @@ bool SlidingWindow::Impl::second_newest_is_keyframe(int newest, int tracked) con
 }
 
 WindowReport SlidingWindow::process_frame(int64_t stamp_ns, const FrameFeatures& stamped) {
+  WindowReport report = track_frame_impl(stamp_ns, stamped, false);
+  return report;
+}
+
+WindowReport SlidingWindow::track_frame(int64_t stamp_ns, const FrameFeatures& stamped) {
+  return track_frame_impl(stamp_ns, stamped, true);
+}
+
+bool SlidingWindow::has_pending() const { return impl_->pending.has_value(); }
+
+WindowReport SlidingWindow::solve_pending() {
   Impl& s = *impl_;
+  if (!s.pending) throw std::logic_error("vins: solve_pending with no frame waiting");
+  Impl::Pending w = std::move(*s.pending);
+  s.pending.reset();
+  w.report.pending = false;
+  return s.finish_frame(w.t_ns, w.features, std::move(w.report));
+}
+
+WindowReport SlidingWindow::track_frame_impl(int64_t stamp_ns, const FrameFeatures& stamped, bool split) {
+  Impl& s = *impl_;
+  if (s.pending) solve_pending();
   WindowReport report;
   int64_t t_ns = stamp_ns + static_cast<int64_t>(std::llround(s.td_s * 1e9));
   if (s.count > 0 && t_ns <= s.slots[static_cast<size_t>(s.count - 1)].t_ns) {
@@ -158,7 +191,24 @@ WindowReport SlidingWindow::process_frame(int64_t stamp_ns, const FrameFeatures&
   const int tracked = s.tracks.add_frame(n, features);
   report.keyframe = s.second_newest_is_keyframe(n, tracked);
   report.preintegration_ns = core::thread_cpu_ns() - t_pre0;
+  if (split && s.initialized) {
+    const int64_t p0 = core::thread_cpu_ns();
+    Impl::Pending& w = s.pending.emplace();
+    w.t_ns = t_ns;
+    w.features = std::move(features);
+    w.pose = s.front_end_pose();
+    report.pose_ns = core::thread_cpu_ns() - p0;
+    report.pending = true;
+    report.initialized = true;
+    report.window_states = s.count;
+    w.report = report;
+    return report;
+  }
+  return s.finish_frame(t_ns, features, report);
+}
 
+WindowReport SlidingWindow::Impl::finish_frame(int64_t t_ns, const FrameFeatures& features, WindowReport report) {
+  Impl& s = *this;
   if (!s.initialized && s.warm) {
     if (s.count == s.capacity()) s.start_from_warm(report);
   } else if (!s.initialized) {
@@ -398,7 +448,34 @@ void SlidingWindow::initialize_from(const common::NavState& state) { impl_->warm
 
 bool SlidingWindow::warm_predicting() const { return impl_->warm.has_value() && impl_->count > 0; }
 
+common::NavState SlidingWindow::Impl::front_end_pose() const {
+  const Slot& newest = slots[static_cast<size_t>(count - 1)];
+  const common::NavState predicted = newest.nav_state();
+  if (count < 2 || !newest.imu) return predicted;
+  const int n = count - 1;
+  const std::vector<Eigen::Isometry3d> T_w_c = backend::camera_poses(slots, n, T_i_c);
+  optimization::MotionOnlyMatches m;
+  m.T_i_c = T_i_c;
+  for (const auto& [id, track] : tracks.tracks()) {
+    if (track.inverse_depth <= 0.0 || track.anchor >= n || track.last_slot() != n) continue;
+    const Eigen::Vector2d& a = track.observations.front().n;
+    m.p_w.push_back(T_w_c[static_cast<size_t>(track.anchor)] * (Eigen::Vector3d(a.x(), a.y(), 1.0) / track.inverse_depth));
+    m.xy.push_back(track.observations.back().n);
+  }
+  optimization::MotionOnlyOptions o;
+  o.sigma = options.sigma_px / camera->focal();
+  o.huber = o.sigma;  // VINS-Mono's Cauchy loss scale 1 on the whitened residual
+  o.min_depth = options.min_depth;
+  const Eigen::Matrix<double, 6, 6> prior =
+      optimization::motion_only_prior(*newest.imu, slots[static_cast<size_t>(n - 1)].nav_state().q_w_i.toRotationMatrix(), o);
+  Eigen::Isometry3d start = Eigen::Isometry3d::Identity();
+  start.linear() = predicted.q_w_i.toRotationMatrix();
+  start.translation() = predicted.p_w_i;
+  return optimization::motion_only_pose(predicted, prior, start, m, o).value_or(predicted);
+}
+
 common::NavState SlidingWindow::newest_state() const {
+  if (impl_->pending) return impl_->pending->pose;
   if (impl_->count == 0) return {};
   return impl_->slots[static_cast<size_t>(impl_->count - 1)].nav_state();
 }

@@ -121,8 +121,11 @@ struct ChainFrame {
   int64_t last_pose_latency_ns = -1;
   int64_t frame_period_ns = 0;
   int64_t last_frame_busy_ns = -1;
+  /// CPU of the last processed frame up to its pose (its front-end when the
+  /// estimator gave the pose before its back-end work); -1 if none.
+  int64_t last_frame_pose_cpu_ns = -1;
   /// The struct_size the context is sent with: the full size, or an older
-  /// host's (CRVIOS_FRAME_CONTEXT_SIZE_V1) to check a policy still decides.
+  /// host's (CRVIOS_FRAME_CONTEXT_SIZE_V1, _V2) to check a policy still decides.
   uint32_t context_size = sizeof(crvios_frame_context);
 };
 

@@ -30,12 +30,27 @@ enum class PlayerMode { Offline, Realtime };
 /// time for it (ResourceMonitor::emulated_frame_wall_ns). Auto: virtual when
 /// resources.mode is virtual, else wall.
 enum class PlayerClock { Auto, Wall, Virtual };
+/// When the player gives a frame's pose before the estimator's back-end
+/// work (crvios.pose_first/1; estimators without it always do the whole
+/// frame first). Late: real time only, when waiting for the solve would
+/// put the pose past the deadline. Always: every frame with back-end work,
+/// in any mode (to measure the front-end's poses).
+enum class PoseFirst { Off, Late, Always };
+/// What a frame arriving at a full real-time queue does. LoseNewest: it is
+/// lost. AskOldest (virtual clock): the policies decide the oldest waiting
+/// frame at once; dropped, it leaves the queue and the new frame enters,
+/// kept, the new frame is lost.
+enum class QueueFull { LoseNewest, AskOldest };
 
 struct PlayerSettings {
   PlayerMode mode = PlayerMode::Offline;
   double rate = 1.0;          ///< realtime: sensor time runs at rate x wall time
   std::size_t queue_size = 2; ///< realtime: frames waiting for the estimator before one is lost
   PlayerClock clock = PlayerClock::Auto;  ///< realtime only
+  PoseFirst pose_first = PoseFirst::Off;
+  QueueFull queue_full = QueueFull::LoseNewest;
+  /// The pose deadline PoseFirst::Late holds, ms from the frame's arrival; 0: two frame periods.
+  double pose_deadline_ms = 0.0;
 };
 
 /// What the player does when the estimator's state diverges (see

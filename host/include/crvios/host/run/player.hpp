@@ -117,6 +117,9 @@ struct FrameRecord {
   /// reset) was given: "warm" when it started from the last good state
   /// (crvios.warm_start/1), "cold" when it initializes on its own; else "".
   std::string restart;
+  /// A frame of an estimator split by crvios.pose_first/1: 1 when its pose
+  /// was output before its back-end work, 0 after; -1 without a split.
+  int pose_first = -1;
 };
 
 /// The isolated estimator's worker crashed or hung (isolated_estimator.hpp)
@@ -192,6 +195,21 @@ struct PlayerConfig {
   /// The struct_size policies get crvios_frame_context with: the full size,
   /// or CRVIOS_FRAME_CONTEXT_SIZE_V1 to play a policy as an older host would.
   uint32_t frame_context_size = sizeof(crvios_frame_context);
+  /// With an estimator that has crvios.pose_first/1: when its front-end's
+  /// pose is output before its back-end work (profile::PoseFirst). Late
+  /// gives it first when the frame's wait, its front-end's time and the
+  /// solve's expected time (a decaying maximum of the last solves' CPU,
+  /// scaled as the front-end's was) pass pose_deadline_ns (0: two frame
+  /// periods); the frame keeps the estimator busy for both parts either way.
+  profile::PoseFirst pose_first = profile::PoseFirst::Off;
+  int64_t pose_deadline_ns = 0;
+  /// Virtual clock, AskOldest: a frame the policies drop holds no place in
+  /// the queue. The chain's decision on a waiting frame is the same at the
+  /// arrival of a newer one as when the estimator takes it (nothing reaches
+  /// the chain in between), so this is the queue that asks the policies
+  /// about its oldest frame when a new one finds it full. The wall-clock
+  /// queue always loses the newest.
+  profile::QueueFull queue_full = profile::QueueFull::LoseNewest;
 };
 
 /// The oldest last-good state a warm restart uses, sequence time before the
@@ -276,6 +294,7 @@ class Player {
   std::vector<size_t> logged_index_;
   plugin_host::StageTimes stage_times_;
   const crvios_calibration_estimate_ext* calibration_ext_ = nullptr;
+  const crvios_pose_first_ext* pose_first_ext_ = nullptr;  ///< split on, when the player uses it
 };
 
 }  // namespace crvios::run

@@ -95,6 +95,8 @@ struct FrameReport {
   bool reset = false;
   std::string reset_reason;
   int64_t detection_ns = 0, matching_ns = 0, ransac_ns = 0, solve_ns = 0, marginalization_ns = 0;
+  /// track(): the frame's back-end work waits for solve_pending().
+  bool pending = false;
 };
 
 class Estimator {
@@ -117,6 +119,21 @@ class Estimator {
   /// One stereo frame (CV_8UC1 images, cam0 and cam1 stamped stamp_ns on
   /// the camera clock: taken at IMU time stamp_ns + time_offset_ns).
   FrameReport process_frame(int64_t stamp_ns, const cv::Mat& cam0, const cv::Mat& cam1);
+  /// The same frame's front-end only (crvios.pose_first/1): detection,
+  /// matching and RANSAC, the frame in the window; its pose (newest_state)
+  /// is the RANSAC pose refined on the inliers, with the IMU-predicted
+  /// velocity, or the IMU prediction without one. When the report says
+  /// pending, solve_pending() does the rest: track then solve_pending is
+  /// process_frame.
+  FrameReport track(int64_t stamp_ns, const cv::Mat& cam0, const cv::Mat& cam1);
+  /// The back-end work of the frame track() left waiting: the window solve,
+  /// outlier removal, marginalization. Returns the whole frame's report.
+  FrameReport solve_pending();
+  bool has_pending() const;
+  /// Whether track() computes the front-end's pose (a host may give it
+  /// before the solve); without it, newest_state() of a waiting frame is
+  /// the IMU prediction.
+  void set_split(bool on);
 
   /// Most keypoints per image from the next frame on (the deadline policy's lever).
   void set_max_features(int n);
@@ -125,7 +142,8 @@ class Estimator {
   void set_max_iterations(int n);
 
   bool initialized() const;
-  /// The newest frame's state (meaningful once initialized()).
+  /// The newest frame's state (meaningful once initialized()); while its
+  /// back-end work waits, track()'s pose.
   common::NavState newest_state() const;
   /// The newest frame's state carried by the IMU to IMU time t_ns (back by
   /// t_d to its own stamp; optimization::propagate_to).

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,14 @@ inline constexpr const char* kMsckfProfile = R"({
   "output": {"progress": false}
 })";
 
+/// `text` with `insert` right after the first `anchor` (a profile with one
+/// more key); throws std::invalid_argument when `anchor` is not in it.
+inline std::string with_text_after(std::string text, const std::string& anchor, const std::string& insert) {
+  const size_t at = text.find(anchor);
+  if (at == std::string::npos) throw std::invalid_argument("with_text_after: no '" + anchor + "' in the text");
+  return text.insert(at + anchor.size(), insert);
+}
+
 /// Parses `profile_json` and runs it with `options` (out_dir removed first,
 /// no progress line): for runs that need more than a dataset and a folder.
 run::RunResult run_profile_text(const std::string& profile_json, run::RunOptions options);
@@ -33,6 +42,20 @@ run::RunResult run_profile_text(const std::string& profile_json, run::RunOptions
 run::RunResult run_profile_text(const std::string& profile_json, const std::filesystem::path& dataset,
                                 const std::filesystem::path& out_dir,
                                 const std::optional<std::filesystem::path>& groundtruth = std::nullopt);
+
+/// A profile (whose text holds "mode": "offline") run on `dataset` as it
+/// is and with player.pose_first "late" and "always", into dir/whole,
+/// dir/late and dir/always: an estimator split by crvios.pose_first/1
+/// solved at once, and giving every front-end pose first.
+struct PoseFirstRuns {
+  run::RunResult whole, late, always;
+};
+PoseFirstRuns run_pose_first_variants(const std::string& profile_json, const std::filesystem::path& dataset,
+                                      const std::filesystem::path& dir);
+
+/// The largest distance between the positions of two TUM trajectories
+/// with the same stamps; infinity when their stamps differ.
+double max_position_difference(const std::filesystem::path& a, const std::filesystem::path& b);
 
 /// One row of frames.csv: column name -> text (empty for a missing cell).
 using FrameRow = std::map<std::string, std::string>;

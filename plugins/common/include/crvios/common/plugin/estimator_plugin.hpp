@@ -11,7 +11,8 @@
 //  - finding and wrapping the frame's images (camera 1 only when used);
 //  - serving crvios_state and crvios_frame_stats in the ABI's conventions;
 //  - crvios.warm_start/1 for a plugin that overrides warm_start(): the state
-//    checked and converted (warm_start.hpp).
+//    checked and converted (warm_start.hpp);
+//  - the bookkeeping of crvios.pose_first/1 (defer_backend, solve).
 #pragma once
 
 #include <crvios/common/frontend/stereo_tracker.hpp>
@@ -55,6 +56,8 @@ class EstimatorPlugin : public sdk::Estimator {
   int32_t on_state(crvios_state& out) final;
   int32_t on_frame_stats(crvios_frame_stats& out) final;
   int32_t on_warm_start(const crvios_warm_state& state) final;
+  uint32_t on_pending_frames() const final { return pending_ ? 1u : 0u; }
+  int32_t on_solve_pending() final;
 
  protected:
   /// Throws sdk::ConfigError for a bad config or calibration.
@@ -81,6 +84,12 @@ class EstimatorPlugin : public sdk::Estimator {
   /// `stats` arrives blank (t_ns set, the rest -1); what the estimator fills
   /// is served by get_frame_stats when process() returns >= 0.
   virtual int32_t process(const FrameImages& images, crvios_frame_stats& stats) = 0;
+  /// crvios.pose_first/1 (a plugin that can split also overrides
+  /// has_pose_first()): process(), with split() on, calls defer_backend()
+  /// when it stops after the front-end; solve() then does the rest and
+  /// completes the frame's stats.
+  void defer_backend() { pending_ = true; }
+  virtual int32_t solve(crvios_frame_stats& /*stats*/) { return CRVIOS_ERR_UNSUPPORTED; }
   /// The latest estimate, none before the first one.
   virtual std::optional<StateEstimate> estimate() const = 0;
   /// CRVIOS_TRACKING_*; INITIALIZING before start.
@@ -108,6 +117,7 @@ class EstimatorPlugin : public sdk::Estimator {
   Rig rig_;
   crvios_frame_stats stats_{};
   bool have_stats_ = false;
+  bool pending_ = false;
   int64_t last_frame_ns_ = -1;
   friend struct CalibrationEstimateGlue;
 };

@@ -120,6 +120,8 @@ struct WindowReport {
   int window_states = 0;             ///< slots in use
   int iterations = -1;               ///< solver iterations, -1 when no solve ran
   int64_t preintegration_ns = 0, triangulation_ns = 0, solve_ns = 0, marginalization_ns = 0, init_ns = 0;
+  int64_t pose_ns = 0;               ///< track_frame's motion-only pose
+  bool pending = false;              ///< track_frame: the solve waits for solve_pending
 };
 
 class SlidingWindow {
@@ -138,6 +140,16 @@ class SlidingWindow {
   /// added). Its slot is at t_ns + t_d; IMU missing up to there (t_d > 0) is
   /// bridged by holding the last sample.
   WindowReport process_frame(int64_t t_ns, const FrameFeatures& features);
+  /// process_frame's first part (crvios.pose_first/1): the frame's slot,
+  /// its IMU prediction and its tracks; once initialized, its pose from the
+  /// tracks that have a depth (the shared motion-only step under the IMU
+  /// prior, optimization/motion_only.hpp), and the solve waits for
+  /// solve_pending (report.pending). Before initialization it is
+  /// process_frame. track_frame then solve_pending is process_frame.
+  WindowReport track_frame(int64_t t_ns, const FrameFeatures& features);
+  /// The waiting solve, failure check and slide; the whole frame's report.
+  WindowReport solve_pending();
+  bool has_pending() const;
 
   /// Warm start (crvios.warm_start/1), before any frame: the visual-inertial
   /// structure from motion never runs. The first frame at or after
@@ -156,7 +168,7 @@ class SlidingWindow {
 
   bool initialized() const;
   /// The newest slot's state; meaningful only when initialized().
-  common::NavState newest_state() const;
+  common::NavState newest_state() const;  ///< while a solve waits, track_frame's pose
   /// The newest slot's state propagated with the buffered IMU to IMU time
   /// t_ns (biases held): forward for a frame the window does not solve
   /// (backend.solve_interval), backward when t_ns is before the newest slot
@@ -182,6 +194,7 @@ class SlidingWindow {
   const WindowOptions& options() const;
 
  private:
+  WindowReport track_frame_impl(int64_t stamp_ns, const FrameFeatures& stamped, bool split);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

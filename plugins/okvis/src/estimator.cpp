@@ -35,6 +35,14 @@ ImageFeatures no_features() {
 
 }  // namespace
 
+/// A tracked frame whose back-end work waits (track, solve_pending).
+struct TrackedFrame {
+  FrameReport rep;
+  common::NavState predicted, prev_state, pose;
+  bool with_cam1 = true;
+  cv::Mat cam1;  ///< kept only when a restart could need cam1's features
+};
+
 struct Estimator::Impl {
   EstimatorOptions options;
   backend::Rig rig;
@@ -50,14 +58,7 @@ struct Estimator::Impl {
   common::StartSigmas warm_sigmas;
   int weak_frames = 0;  ///< consecutive frames with too few matched landmarks
   Eigen::Vector3d g_w;
-  /// A tracked frame whose back-end work waits (track, solve_pending).
-  struct Pending {
-    FrameReport rep;
-    common::NavState predicted, prev_state, pose;
-    bool with_cam1 = true;
-    cv::Mat cam1;  ///< kept only when a restart could need cam1's features
-  };
-  std::optional<Pending> pending;
+  std::optional<TrackedFrame> pending;
   bool split = false;  ///< track() computes the front-end's pose
 
   Impl(const EstimatorOptions& o, const core::CameraModel& cam0, const core::CameraModel& cam1,
@@ -524,7 +525,7 @@ FrameReport Estimator::track(int64_t stamp_ns, const cv::Mat& cam0, const cv::Ma
   rep.detection_ns += late_detection_ns;
   rep.matching_ns = (c2 - c1) + (c4 - c3) - late_detection_ns;
 
-  Impl::Pending& w = s.pending.emplace();
+  TrackedFrame& w = s.pending.emplace();
   w.predicted = predicted;
   w.prev_state = prev_state;
   w.pose = predicted;
@@ -540,7 +541,7 @@ FrameReport Estimator::track(int64_t stamp_ns, const cv::Mat& cam0, const cv::Ma
 FrameReport Estimator::solve_pending() {
   Impl& s = *impl_;
   if (!s.pending) throw std::logic_error("okvis: solve_pending with no frame waiting");
-  Impl::Pending w = std::move(*s.pending);
+  TrackedFrame w = std::move(*s.pending);
   s.pending.reset();
   FrameReport rep = w.rep;
   rep.pending = false;

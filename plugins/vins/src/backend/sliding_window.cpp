@@ -21,6 +21,14 @@ using backend::Prior;
 using backend::Slot;
 using backend::WindowProblem;
 
+/// A frame track_frame left: its slot time, features and report so far, and its pose.
+struct TrackedSlot {
+  int64_t t_ns = 0;
+  FrameFeatures features;
+  WindowReport report;
+  common::NavState pose;
+};
+
 struct SlidingWindow::Impl {
   WindowOptions options;
   std::shared_ptr<const core::CameraModel> camera;
@@ -38,14 +46,7 @@ struct SlidingWindow::Impl {
   std::optional<common::NavState> warm;  ///< initialize_from's state until the window is solved from it
   int frames_since_attempt = 0;
   int resets = 0;
-  /// A frame track_frame left: its slot time, features and report so far, and its pose.
-  struct Pending {
-    int64_t t_ns = 0;
-    FrameFeatures features;
-    WindowReport report;
-    common::NavState pose;
-  };
-  std::optional<Pending> pending;
+  std::optional<TrackedSlot> pending;
 
   int capacity() const { return options.window_size + 1; }
   std::shared_ptr<optimization::ImuPreintegration> preintegrate(int64_t t0_ns, int64_t t1_ns,
@@ -124,7 +125,7 @@ bool SlidingWindow::has_pending() const { return impl_->pending.has_value(); }
 WindowReport SlidingWindow::solve_pending() {
   Impl& s = *impl_;
   if (!s.pending) throw std::logic_error("vins: solve_pending with no frame waiting");
-  Impl::Pending w = std::move(*s.pending);
+  TrackedSlot w = std::move(*s.pending);
   s.pending.reset();
   w.report.pending = false;
   return s.finish_frame(w.t_ns, w.features, std::move(w.report));
@@ -193,7 +194,7 @@ WindowReport SlidingWindow::track_frame_impl(int64_t stamp_ns, const FrameFeatur
   report.preintegration_ns = core::thread_cpu_ns() - t_pre0;
   if (split && s.initialized) {
     const int64_t p0 = core::thread_cpu_ns();
-    Impl::Pending& w = s.pending.emplace();
+    TrackedSlot& w = s.pending.emplace();
     w.t_ns = t_ns;
     w.features = std::move(features);
     w.pose = s.front_end_pose();

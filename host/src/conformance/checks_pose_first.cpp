@@ -16,7 +16,12 @@ namespace {
 constexpr double kSeconds = 3.0;
 static_assert(kSeconds <= kLongestImageStreamSeconds, "frames the suite does not prerender");
 constexpr size_t kSkipEvery = 5;         // every 5th waiting frame is left for the next add_frame to solve
-constexpr double kStateTolerance_m = 1e-6;  // the same computation; Eigen's sums may round differently
+// The same computation, but a solve capped in CPU time (vins's and okvis's
+// solver_time_ms) may stop at another iteration in the other instance on a
+// slow build: 8.5e-5 m seen for vins under the sanitizers, 0 without. A
+// split that gave the front-end's pose instead of the solved one would be
+// off by millimetres or more.
+constexpr double kStateTolerance_m = 1e-3;
 
 bool pose_of(const plugin_host::EstimatorInstance& e, crvios_state& out) {
   out = crvios_state{};

@@ -77,7 +77,11 @@ TEST_CASE("okvis split by crvios.pose_first/1: solved at once it is the whole fr
   const fs::path data = dir / "data";
   const crvios::sim::SimResult sim = crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 6.0, 4);
   REQUIRE(sim.frames > 110);
-  const crvios::test_support::PoseFirstRuns r = crvios::test_support::run_pose_first_variants(kProfile, data, dir);
+  // No solve stopped by its CPU-time cap (sanitizer builds are slow): the
+  // same iterations in both runs.
+  const std::string uncapped =
+      crvios::test_support::with_text_after(kProfile, R"("backend.max_iterations": 4)", R"(, "okvis.solver_time_ms": 1000)");
+  const crvios::test_support::PoseFirstRuns r = crvios::test_support::run_pose_first_variants(uncapped, data, dir);
   REQUIRE(r.whole.summary["ate_matched_poses"].get<int>() > 90);
   // Offline, "late" never gives a pose first: every frame is solved before
   // its pose goes out, the same computation as without the split (equal to

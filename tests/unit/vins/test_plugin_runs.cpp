@@ -133,7 +133,11 @@ TEST_CASE("vins split by crvios.pose_first/1: solved at once it is the whole fra
   const fs::path data = dir / "data";
   const crvios::sim::SimResult sim = crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 10.0, 4);
   REQUIRE(sim.frames > 180);
-  const crvios::test_support::PoseFirstRuns r = crvios::test_support::run_pose_first_variants(kProfile, data, dir);
+  // No solve stopped by its CPU-time cap (sanitizer builds are slow): the
+  // same iterations in both runs.
+  const std::string uncapped =
+      crvios::test_support::with_text_after(kProfile, R"("backend.window_size": 10)", R"(, "vins.solver_time_ms": 1000)");
+  const crvios::test_support::PoseFirstRuns r = crvios::test_support::run_pose_first_variants(uncapped, data, dir);
   REQUIRE(r.whole.summary["ate_matched_poses"].get<int>() > 100);
   // Offline, "late" solves every frame before its pose goes out: the
   // computation of whole frames (equal to rounding).

@@ -20,10 +20,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// The solve's CPU-time cap raised out of reach: on a sanitizer build the
+// default 100 ms stops solves early, and t_d then converges as the machine
+// allows (-17.3 ms for -20 in one run), not as the estimator does.
 const char* kTdProfile = R"({
   "name": "vins-td-test",
   "estimator": {"plugin": "vins", "params": {"frontend.max_features": 150, "backend.max_iterations": 8,
-                                               "backend.window_size": 10, "calibration.time_offset": 1},
+                                               "backend.window_size": 10, "calibration.time_offset": 1,
+                                               "vins.solver_time_ms": 1000},
                 "config": {}},
   "policies": [],
   "player": {"mode": "offline"},

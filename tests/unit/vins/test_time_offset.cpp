@@ -20,14 +20,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The solve's CPU-time cap raised out of reach: on a sanitizer build the
-// default 100 ms stops solves early, and t_d then converges as the machine
-// allows (-17.3 ms for -20 in one run), not as the estimator does.
 const char* kTdProfile = R"({
   "name": "vins-td-test",
   "estimator": {"plugin": "vins", "params": {"frontend.max_features": 150, "backend.max_iterations": 8,
-                                               "backend.window_size": 10, "calibration.time_offset": 1,
-                                               "vins.solver_time_ms": 1000},
+                                               "backend.window_size": 10, "calibration.time_offset": 1},
                 "config": {}},
   "policies": [],
   "player": {"mode": "offline"},
@@ -59,6 +55,9 @@ void shift_stamps_by(const fs::path& csv, int64_t delta_ns) {
 void check_recovered(double td_ms, double tolerance_ms, const std::string& name) {
   const fs::path dir = fs::path(CRVIOS_TEST_TMP_DIR) / name;
   const fs::path data = dir / "data";
+  // A render left by an earlier run of the test is restamped already: the
+  // shift below would add up (t_d -40 ms against a truth of -20).
+  fs::remove_all(dir);
   // The same render as the plugin test (cached when the cache is set).
   const crvios::sim::SimResult sim = crvios::test_support::render_preset(data, crvios::sim::Preset::Medium, 10.0, 4);
   REQUIRE(sim.frames > 180);
